@@ -1,0 +1,6 @@
+"""Pure, deterministic algorithms that map events to events."""
+
+from .base import CONSUMERS, Consumer, NoParams, Output
+from .graph import ConsumerGraph, GraphError
+
+__all__ = ["CONSUMERS", "Consumer", "ConsumerGraph", "GraphError", "NoParams", "Output"]

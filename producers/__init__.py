@@ -1,0 +1,1 @@
+"""Simulated sensors and users: seeded generators of events on a simulated clock."""

@@ -1,0 +1,20 @@
+"""The one definition of every event: msgspec Structs, registered by schema name."""
+
+from ._base import SCHEMAS, Event, Header, json_schema, lookup, schema_name
+from .foxglove import CameraCalibration, FrameTransform, PoseInFrame, RawImage
+from .grasp import GraspPoint
+from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
+from .log import InvalidMessage
+from .robot import JointState, RobotCommand
+from .sensors import CollarBox, LaserButton, LaserSample, LeapFrame, LeapGesture
+from .session import TrialStart
+from .truth import ObjectTruth, ShirtTruth
+
+__all__ = [
+    "SCHEMAS", "Event", "Header", "json_schema", "lookup", "schema_name",
+    "CameraCalibration", "FrameTransform", "PoseInFrame", "RawImage",
+    "GraspPoint", "IDENTITY", "Pose", "Quaternion", "Time", "Vector3",
+    "InvalidMessage", "JointState", "RobotCommand",
+    "CollarBox", "LaserButton", "LaserSample", "LeapFrame", "LeapGesture",
+    "TrialStart", "ObjectTruth", "ShirtTruth",
+]

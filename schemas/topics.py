@@ -1,0 +1,22 @@
+"""The topic (zenoh key / MCAP channel) names of both experiments, in one place."""
+
+PREFIX = "eventlog"
+INVALID = "eventlog/_invalid"
+TRIAL = "eventlog/trial"
+
+KINECT_DEPTH = "eventlog/kinect/depth"
+KINECT_CALIBRATION = "eventlog/kinect/calibration"
+COLLAR_BOX = "eventlog/kinect/collar_box"
+LEAP_HAND = "eventlog/leap/hand"
+LEAP_GESTURE = "eventlog/leap/gesture"
+LASER_SAMPLE = "eventlog/laser/sample"
+LASER_BUTTON = "eventlog/laser/button"
+
+TRUTH_PREFIX = "eventlog/truth"
+TRUTH_SHIRT = "eventlog/truth/shirt"
+TRUTH_OBJECT = "eventlog/truth/object"
+
+
+def is_truth(topic: str) -> bool:
+    """Whether a topic carries ground truth, which no predicting consumer may read."""
+    return topic == TRUTH_PREFIX or topic.startswith(TRUTH_PREFIX + "/")
