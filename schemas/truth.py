@@ -23,7 +23,7 @@ class ShirtTruth(Event, kw_only=True):
     grasp_z: float
     """Camera-frame depth of the good grasp, metres."""
     grasp_theta: float
-    """Gripper angle about the camera axis, radians."""
+    """Gripper yaw about the world vertical (the camera looks straight down it), radians."""
     grasp_position: Vector3
     """The good grasp in the world frame, metres."""
 
