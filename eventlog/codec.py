@@ -1,0 +1,38 @@
+"""Encoding events to JSON bytes and decoding them back, typed when the schema is known."""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any
+
+import msgspec
+
+from schemas import Event, lookup
+
+_encoder = msgspec.json.Encoder()
+_untyped = msgspec.json.Decoder()
+
+
+def encode(event: Event) -> bytes:
+    """The msgspec JSON bytes of an event."""
+    return _encoder.encode(event)
+
+
+@cache
+def _decoder(schema: str) -> msgspec.json.Decoder | None:
+    event_type = lookup(schema)
+    return None if event_type is None else msgspec.json.Decoder(event_type)
+
+
+def decode(schema: str, data: bytes) -> Event | dict[str, Any]:
+    """Decode JSON bytes as the registered Struct of ``schema``, or as plain data when unknown.
+
+    Raises ``msgspec.DecodeError`` (a ``ValueError``) when the bytes do not fit the schema.
+    """
+    decoder = _decoder(schema)
+    return _untyped.decode(data) if decoder is None else decoder.decode(data)
+
+
+def is_known(schema: str) -> bool:
+    """Whether ``schema`` names a registered event type."""
+    return lookup(schema) is not None

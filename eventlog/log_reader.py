@@ -1,0 +1,254 @@
+"""Reading an MCAP log back: typed events in (log_time, topic, seq) order, or raw bytes.
+
+Files from other writers read too: channels of unknown schemas decode as plain data when their
+encoding is JSON, and come raw (``event`` is None) when it is not.
+"""
+
+from __future__ import annotations
+
+import io
+import itertools
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
+from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema, Statistics
+from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.summary import Summary
+
+from schemas import Event
+
+from .codec import decode
+from .errors import EventlogError
+
+MAGIC = b"\x89MCAP0\r\n"
+_DECODE_ERRORS = (ValueError, TypeError)
+_READ_ERRORS = Exception
+"""A damaged file can make the mcap library fail in many ways (struct, zstd, lz4, key errors...)."""
+
+
+@dataclass(frozen=True, slots=True)
+class LogMessage:
+    """One message of a log. ``event`` is the decoded event, None in raw mode or for foreign encodings."""
+
+    topic: str
+    schema: str
+    log_time: int
+    publish_time: int
+    sequence: int
+    data: bytes
+    event: Event | dict[str, Any] | None = None
+
+
+@dataclass
+class LogContents:
+    """What a log holds besides its messages, gathered in one pass over the file's records."""
+
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    metadata: list[Metadata] = field(default_factory=list)
+    attachments: list[Attachment] = field(default_factory=list)
+    statistics: Statistics | None = None
+    chunk_compression: dict[str, int] = field(default_factory=dict)
+    indexed: bool = False
+    cut: str = ""
+    """Why reading stopped before the end ("" when the file is whole)."""
+
+
+class LogReader:
+    """An MCAP file opened for reading.
+
+    ``partial=True`` accepts a cut or damaged file and yields what stands before the damage
+    (``contents.cut`` says why it stopped); otherwise damage raises ``EventlogError``.
+    """
+
+    def __init__(self, path: str | Path, *, partial: bool = False):
+        self.path = Path(path)
+        self.partial = partial
+        try:
+            self._file = open(self.path, "rb")
+        except FileNotFoundError:
+            raise EventlogError(f"{path}: no such file") from None
+        except IsADirectoryError:
+            raise EventlogError(f"{path}: is a directory, not an MCAP file") from None
+        except OSError as e:
+            raise EventlogError(f"{path}: cannot open: {e.strerror}") from None
+        start = self._file.read(64)
+        if not start.startswith(MAGIC):
+            self._file.close()
+            if start.startswith(b"version https://git-lfs"):
+                raise EventlogError(f"{path}: not an MCAP file but a Git LFS pointer (fetch it with `git lfs pull`)")
+            raise EventlogError(f"{path}: not an MCAP file")
+        self.summary = self._read_summary()
+        self._contents: LogContents | None = None
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> LogReader:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _read_summary(self) -> Summary | None:
+        try:
+            self._file.seek(0)
+            return SeekingReader(self._file, validate_crcs=True).get_summary()
+        except _READ_ERRORS:
+            return None
+
+    @property
+    def indexed(self) -> bool:
+        """Whether the file has a summary with chunk indexes (it was closed cleanly)."""
+        return self.summary is not None and bool(self.summary.chunk_indexes)
+
+    @property
+    def contents(self) -> LogContents:
+        """Schemas, channels, metadata, attachments and statistics (one scan when not indexed)."""
+        if self._contents is None:
+            self._contents = self._scan_contents()
+        return self._contents
+
+    def _scan_contents(self) -> LogContents:
+        contents = LogContents()
+        if self.summary is not None and self.summary.statistics is not None:
+            s = self.summary
+            contents.schemas, contents.channels, contents.statistics = dict(s.schemas), dict(s.channels), s.statistics
+            contents.indexed = self.indexed
+            for index in s.chunk_indexes:
+                contents.chunk_compression[index.compression or "none"] = (
+                    contents.chunk_compression.get(index.compression or "none", 0) + 1)
+            self._file.seek(0)
+            reader = SeekingReader(self._file, validate_crcs=True)
+            try:
+                contents.metadata = list(reader.iter_metadata())
+                contents.attachments = list(reader.iter_attachments())
+                return contents
+            except _READ_ERRORS as e:
+                self._damaged(contents, e)
+                return contents
+        counts: dict[int, int] = {}
+        start = end = None
+        for record in self._records(contents, chunks=True):
+            if isinstance(record, Message):
+                counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+                start = record.log_time if start is None else min(start, record.log_time)
+                end = record.log_time if end is None else max(end, record.log_time)
+        contents.statistics = Statistics(
+            message_count=sum(counts.values()), schema_count=len(contents.schemas),
+            channel_count=len(contents.channels), attachment_count=len(contents.attachments),
+            metadata_count=len(contents.metadata), chunk_count=sum(contents.chunk_compression.values()),
+            message_start_time=start or 0, message_end_time=end or 0, channel_message_counts=counts)
+        return contents
+
+    def _records(self, contents: LogContents, *, chunks: bool = False) -> Iterator[Any]:
+        """Every record in file order, noting schemas, channels, metadata and attachments on the way."""
+        self._file.seek(0)
+        stream = StreamReader(self._file, emit_chunks=True, validate_crcs=True,
+                              record_size_limit=max(1, _file_size(self._file)))
+        try:
+            for record in stream.records:
+                inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
+                if isinstance(record, Chunk) and chunks:
+                    contents.chunk_compression[record.compression or "none"] = (
+                        contents.chunk_compression.get(record.compression or "none", 0) + 1)
+                for r in inner:
+                    if isinstance(r, Schema):
+                        contents.schemas[r.id] = r
+                    elif isinstance(r, Channel):
+                        contents.channels[r.id] = r
+                    elif isinstance(r, Metadata):
+                        contents.metadata.append(r)
+                    elif isinstance(r, Attachment):
+                        contents.attachments.append(r)
+                    yield r
+        except _READ_ERRORS as e:
+            self._damaged(contents, e)
+
+    def _damaged(self, contents: LogContents, error: BaseException) -> None:
+        contents.cut = _describe(error)
+        if not self.partial:
+            raise EventlogError(f"{self.path}: {contents.cut}; `eventlog recover` keeps what is whole") from None
+
+    def messages(self, topics: Iterable[str] | None = None, *, start_ns: int | None = None,
+                 end_ns: int | None = None, raw: bool = False) -> Iterator[LogMessage]:
+        """The messages in (log_time, topic, sequence) order, within ``[start_ns, end_ns)``.
+
+        Typed events where the schema is known, plain data for other JSON channels, and only the
+        bytes (``event`` None) in raw mode or for other message encodings.
+        """
+        wanted = None if topics is None else set(topics)
+        ordered = self._indexed_messages(wanted, start_ns, end_ns) if self.indexed else \
+            self._scanned_messages(wanted, start_ns, end_ns)
+        for _, group in itertools.groupby(ordered, key=lambda m: m[2].log_time):
+            for schema, channel, message in sorted(group, key=lambda m: (m[1].topic, m[2].sequence)):
+                yield self._message(schema, channel, message, raw)
+
+    def _indexed_messages(self, topics: set[str] | None, start_ns: int | None,
+                          end_ns: int | None) -> Iterator[tuple[Schema | None, Channel, Message]]:
+        self._file.seek(0)
+        reader = SeekingReader(self._file, validate_crcs=True, record_size_limit=max(1, _file_size(self._file)))
+        try:
+            yield from reader.iter_messages(topics=topics, starting_at=start_ns, ending_before=end_ns,
+                                            log_time_order=True)
+        except _READ_ERRORS as e:
+            self._damaged(self.contents, e)
+
+    def _scanned_messages(self, topics: set[str] | None, start_ns: int | None,
+                          end_ns: int | None) -> Iterator[tuple[Schema | None, Channel, Message]]:
+        contents = LogContents()
+        found = []
+        for record in self._records(contents):
+            if not isinstance(record, Message):
+                continue
+            channel = contents.channels.get(record.channel_id)
+            if channel is None:
+                self._damaged(contents, McapError(f"message on unknown channel {record.channel_id}"))
+                break
+            if topics is not None and channel.topic not in topics:
+                continue
+            if (start_ns is not None and record.log_time < start_ns) or (end_ns is not None and record.log_time >= end_ns):
+                continue
+            found.append((contents.schemas.get(channel.schema_id), channel, record))
+        if contents.cut:
+            self.contents.cut = contents.cut
+        found.sort(key=lambda m: m[2].log_time)
+        yield from found
+
+    def _message(self, schema: Schema | None, channel: Channel, message: Message, raw: bool) -> LogMessage:
+        name = schema.name if schema is not None else ""
+        event = None
+        if not raw and channel.message_encoding == "json":
+            try:
+                event = decode(name, message.data)
+            except _DECODE_ERRORS as e:
+                raise EventlogError(f"{self.path}: message {message.sequence} on {channel.topic} does not match "
+                                    f"schema {name}: {e}") from None
+        return LogMessage(channel.topic, name, message.log_time, message.publish_time, message.sequence,
+                          message.data, event)
+
+    def events(self, topics: Iterable[str] | None = None, **filters: Any) -> Iterator[tuple[str, Event]]:
+        """(topic, event) for each message of a registered schema, in log order."""
+        for m in self.messages(topics, **filters):
+            if isinstance(m.event, Event):
+                yield m.topic, m.event
+
+
+def _file_size(f: io.BufferedReader) -> int:
+    position = f.tell()
+    size = f.seek(0, io.SEEK_END)
+    f.seek(position)
+    return size
+
+
+def _describe(error: BaseException) -> str:
+    text = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+    if isinstance(error, EOFError) or "EOF" in text or "unexpected end" in text.lower():
+        return "the file is cut short (its writer did not finish it)"
+    if "crc" in text.lower():
+        return f"damaged data: {text}"
+    return f"damaged file: {text}"

@@ -1,0 +1,143 @@
+"""Writing events into an MCAP log: JSON messages, jsonschema schemas, zstd chunks, full indexes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from collections.abc import Mapping
+from pathlib import Path
+from typing import IO
+
+import msgspec
+from mcap.writer import CompressionType, IndexType, Writer
+
+from schemas import Event, json_schema, lookup
+
+from . import __version__
+from .codec import encode
+from .errors import EventlogError
+
+PROFILE = "eventlog"
+LIBRARY = f"eventlog {__version__}"
+CHUNK_SPAN_NS = 1_000_000_000
+"""A chunk is closed once it spans this much log time, so a killed writer loses at most that."""
+CHUNK_BYTES = 4 * 1024 * 1024
+SESSION_METADATA = "session"
+
+
+class LogWriter:
+    """An MCAP file being written: one channel per topic, one schema per event type.
+
+    Every option that changes the bytes is fixed, so the same events give the same file.
+    """
+
+    def __init__(self, output: str | Path | IO[bytes], *, chunk_bytes: int = CHUNK_BYTES,
+                 compression: str = "zstd"):
+        self._file: IO[bytes] | None = open(output, "wb") if isinstance(output, (str, Path)) else None
+        self._writer = Writer(
+            self._file or output,
+            chunk_size=chunk_bytes,
+            compression=CompressionType.ZSTD if compression == "zstd" else CompressionType.NONE,
+            index_types=IndexType.ALL,
+            use_chunking=True,
+            use_statistics=True,
+            use_summary_offsets=True,
+            enable_crcs=True,
+        )
+        self._writer.start(profile=PROFILE, library=LIBRARY)
+        self._schemas: dict[tuple[str, str, bytes], int] = {}
+        self._channels: dict[str, tuple[int, str]] = {}
+        self._chunk_start_ns: int | None = None
+        self.message_count = 0
+
+    def channel(self, topic: str, schema: str, *, schema_encoding: str = "jsonschema",
+                schema_data: bytes | None = None, message_encoding: str = "json",
+                metadata: Mapping[str, str] | None = None) -> int:
+        """The channel id of ``topic``, registering it (and its schema) on first use.
+
+        The schema of a registered event type is generated from its Struct; a foreign one is
+        copied as given. A topic keeps the schema it was first registered with.
+        """
+        known = self._channels.get(topic)
+        if known is not None:
+            if known[1] != schema:
+                raise EventlogError(f"topic {topic} is written with schema {known[1]} and {schema}")
+            return known[0]
+        if schema_data is None:
+            event_type = lookup(schema)
+            schema_data = b"" if event_type is None else _schema_bytes(event_type)
+            schema_encoding = schema_encoding if event_type is not None else ""
+        key = (schema, schema_encoding, schema_data)
+        schema_id = self._schemas.get(key)
+        if schema_id is None and (schema or schema_data):
+            schema_id = self._writer.register_schema(schema, schema_encoding, schema_data)
+            self._schemas[key] = schema_id
+        channel_id = self._writer.register_channel(topic, message_encoding, schema_id or 0, dict(metadata or {}))
+        self._channels[topic] = (channel_id, schema)
+        return channel_id
+
+    def write(self, topic: str, event: Event, *, publish_time: int | None = None) -> None:
+        """Write one event; its header stamp is the log time, its seq the MCAP sequence."""
+        header = event.header
+        self.write_bytes(self.channel(topic, type(event).__schema__), encode(event), header.stamp_ns,
+                         header.stamp_ns if publish_time is None else publish_time, header.seq)
+
+    def write_bytes(self, channel_id: int, data: bytes, log_time: int, publish_time: int, sequence: int) -> None:
+        """Write one already encoded message on a channel from ``channel``."""
+        if self._chunk_start_ns is None:
+            self._chunk_start_ns = log_time
+        elif abs(log_time - self._chunk_start_ns) >= CHUNK_SPAN_NS:
+            self.flush()
+            self._chunk_start_ns = log_time
+        self._writer.add_message(channel_id, log_time, data, publish_time, sequence & 0xFFFFFFFF)
+        self.message_count += 1
+
+    def flush(self) -> None:
+        """Close the chunk in progress and push everything written so far to the file."""
+        self._writer.flush()
+        self._chunk_start_ns = None
+
+    def metadata(self, name: str, values: Mapping[str, str]) -> None:
+        """Add a metadata record (string keys and values)."""
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
+
+    def attachment(self, name: str, data: bytes, media_type: str, log_time: int = 0) -> None:
+        """Add an attachment record."""
+        self._writer.add_attachment(log_time, log_time, name, media_type, data)
+
+    def close(self) -> None:
+        """Write the summary and footer and close the file."""
+        self._writer.finish()
+        if self._file is not None:
+            self._file.close()
+
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _schema_bytes(event_type: type[Event]) -> bytes:
+    return json.dumps(json_schema(event_type), sort_keys=True, separators=(",", ":")).encode()
+
+
+def session_metadata(scenario: str, seed: int | None, extra: Mapping[str, object] | None = None) -> dict[str, str]:
+    """The ``session`` metadata record: scenario, seed, eventlog version, git revision and extras."""
+    values = {"scenario": scenario, "seed": "" if seed is None else str(seed),
+              "eventlog_version": __version__, "git_revision": git_revision()}
+    values.update({str(k): v if isinstance(v, str) else msgspec.json.encode(v).decode()
+                   for k, v in (extra or {}).items()})
+    return values
+
+
+def git_revision() -> str:
+    """The git revision of the eventlog source tree, or "" when it is not a checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5, env={**os.environ, "GIT_OPTIONAL_LOCKS": "0"})
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return out.stdout.strip() if out.returncode == 0 else ""
