@@ -4,6 +4,7 @@ from ._base import SCHEMAS, Event, Header, json_schema, lookup, schema_name
 from .foxglove import CameraCalibration, FrameTransform, PoseInFrame, RawImage
 from .grasp import GraspPoint
 from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
+from .laser import DragPoints, LaserEvaluation, LaserGrasp, LaserGraspResult, ObjectSuccess
 from .log import InvalidMessage
 from .robot import JointState, RobotCommand
 from .sensors import CollarBox, LaserButton, LaserSample, LeapFrame, LeapGesture
@@ -14,6 +15,7 @@ __all__ = [
     "SCHEMAS", "Event", "Header", "json_schema", "lookup", "schema_name",
     "CameraCalibration", "FrameTransform", "PoseInFrame", "RawImage",
     "GraspPoint", "IDENTITY", "Pose", "Quaternion", "Time", "Vector3",
+    "DragPoints", "LaserEvaluation", "LaserGrasp", "LaserGraspResult", "ObjectSuccess",
     "InvalidMessage", "JointState", "RobotCommand",
     "CollarBox", "LaserButton", "LaserSample", "LeapFrame", "LeapGesture",
     "TrialStart", "ObjectTruth", "ShirtTruth",
