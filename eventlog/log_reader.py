@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mcap.exceptions import McapError
+from mcap.exceptions import McapError, RecordLengthLimitExceeded
 from mcap.reader import SeekingReader
 from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema, Statistics
 from mcap.stream_reader import StreamReader, breakup_chunk
@@ -40,6 +40,8 @@ class LogMessage:
     publish_time: int
     sequence: int
     data: bytes
+    encoding: str = "json"
+    """The channel's message encoding."""
     event: Event | dict[str, Any] | None = None
 
 
@@ -200,8 +202,14 @@ class LogReader:
 
     def _scanned_messages(self, topics: set[str] | None, start_ns: int | None,
                           end_ns: int | None) -> Iterator[tuple[Schema | None, Channel, Message]]:
+        found = [m for m in self.in_file_order(topics)
+                 if (start_ns is None or m[2].log_time >= start_ns) and (end_ns is None or m[2].log_time < end_ns)]
+        found.sort(key=lambda m: m[2].log_time)
+        yield from found
+
+    def in_file_order(self, topics: set[str] | None = None) -> Iterator[tuple[Schema | None, Channel, Message]]:
+        """(schema, channel, message) as they stand in the file, reading up to any damage."""
         contents = LogContents()
-        found = []
         for record in self._records(contents):
             if not isinstance(record, Message):
                 continue
@@ -209,15 +217,10 @@ class LogReader:
             if channel is None:
                 self._damaged(contents, McapError(f"message on unknown channel {record.channel_id}"))
                 break
-            if topics is not None and channel.topic not in topics:
-                continue
-            if (start_ns is not None and record.log_time < start_ns) or (end_ns is not None and record.log_time >= end_ns):
-                continue
-            found.append((contents.schemas.get(channel.schema_id), channel, record))
+            if topics is None or channel.topic in topics:
+                yield contents.schemas.get(channel.schema_id), channel, record
         if contents.cut:
             self.contents.cut = contents.cut
-        found.sort(key=lambda m: m[2].log_time)
-        yield from found
 
     def _message(self, schema: Schema | None, channel: Channel, message: Message, raw: bool) -> LogMessage:
         name = schema.name if schema is not None else ""
@@ -229,7 +232,7 @@ class LogReader:
                 raise EventlogError(f"{self.path}: message {message.sequence} on {channel.topic} does not match "
                                     f"schema {name}: {e}") from None
         return LogMessage(channel.topic, name, message.log_time, message.publish_time, message.sequence,
-                          message.data, event)
+                          message.data, channel.message_encoding, event)
 
     def events(self, topics: Iterable[str] | None = None, **filters: Any) -> Iterator[tuple[str, Event]]:
         """(topic, event) for each message of a registered schema, in log order."""
@@ -247,7 +250,7 @@ def _file_size(f: io.BufferedReader) -> int:
 
 def _describe(error: BaseException) -> str:
     text = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-    if isinstance(error, EOFError) or "EOF" in text or "unexpected end" in text.lower():
+    if isinstance(error, (EOFError, RecordLengthLimitExceeded)) or "EOF" in text or "unexpected end" in text.lower():
         return "the file is cut short (its writer did not finish it)"
     if "crc" in text.lower():
         return f"damaged data: {text}"

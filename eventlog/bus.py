@@ -1,0 +1,85 @@
+"""The zenoh side of eventlog: sessions in peer mode on loopback, and typed publishing."""
+
+from __future__ import annotations
+
+import json
+import socket
+from collections.abc import Sequence
+
+import zenoh
+
+from schemas import Event
+
+from .codec import encode
+from .errors import EventlogError
+
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+KEY_ROOT = "eventlog/**"
+
+
+def free_endpoint(host: str = "127.0.0.1") -> str:
+    """A TCP endpoint on a port that is free right now (for tests and in-process sessions)."""
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return f"tcp/{host}:{s.getsockname()[1]}"
+
+
+def open_session(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> zenoh.Session:
+    """A zenoh peer with multicast scouting off, listening and connecting only where told."""
+    config = zenoh.Config()
+    config.insert_json5("mode", '"peer"')
+    config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("scouting/gossip/enabled", "false")
+    config.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    try:
+        return zenoh.open(config)
+    except zenoh.ZError as e:
+        where = ", ".join([*listen, *connect]) or "no endpoint"
+        raise EventlogError(f"cannot open a zenoh session on {where}: {e}") from None
+
+
+def encoding_for(schema: str, message_encoding: str = "json") -> zenoh.Encoding:
+    """The zenoh encoding that carries a schema name: ``application/json;<schema>``."""
+    base = zenoh.Encoding.APPLICATION_JSON if message_encoding == "json" else zenoh.Encoding(message_encoding)
+    return base.with_schema(schema) if schema else base
+
+
+def schema_of(encoding: zenoh.Encoding) -> tuple[str, str]:
+    """(message encoding, schema name) of a received sample's zenoh encoding."""
+    text = str(encoding)
+    base, _, schema = text.partition(";")
+    return ("json" if base == "application/json" else base), schema
+
+
+class EventPublisher:
+    """Publishes events on their topics, declaring one zenoh publisher per topic.
+
+    Reliable and blocking under congestion, so the bus itself never drops what is put.
+    """
+
+    def __init__(self, session: zenoh.Session):
+        self._session = session
+        self._publishers: dict[str, zenoh.Publisher] = {}
+
+    def _publisher(self, topic: str) -> zenoh.Publisher:
+        publisher = self._publishers.get(topic)
+        if publisher is None:
+            publisher = self._session.declare_publisher(
+                topic, congestion_control=zenoh.CongestionControl.BLOCK, reliability=zenoh.Reliability.RELIABLE)
+            self._publishers[topic] = publisher
+        return publisher
+
+    def publish(self, topic: str, event: Event) -> int:
+        """Put one event; return the number of payload bytes sent."""
+        return self.publish_bytes(topic, encode(event), type(event).__schema__)
+
+    def publish_bytes(self, topic: str, payload: bytes, schema: str, message_encoding: str = "json") -> int:
+        """Put already encoded bytes with their schema name in the encoding."""
+        self._publisher(topic).put(payload, encoding=encoding_for(schema, message_encoding))
+        return len(payload)
+
+    def close(self) -> None:
+        for publisher in self._publishers.values():
+            publisher.undeclare()
+        self._publishers.clear()

@@ -1,0 +1,59 @@
+"""Info: what a log holds: duration, topics with counts and rates, schemas, size, metadata, losses."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from .log_reader import LogReader
+from .recorder import RECORDING_METADATA
+
+LOSS_FIELDS = ("dropped", "gaps", "restarts", "invalid", "oversized")
+
+
+def describe(path: str | Path) -> dict[str, Any]:
+    """A plain-data description of the log at ``path`` (also what ``info --json`` prints)."""
+    with LogReader(path, partial=True) as reader:
+        contents = reader.contents
+        stats = contents.statistics
+        start, end = (stats.message_start_time, stats.message_end_time) if stats and stats.message_count else (0, 0)
+        duration = (end - start) / 1e9
+        counts = stats.channel_message_counts if stats else {}
+        recording = next((json_values(m.metadata) for m in contents.metadata if m.name == RECORDING_METADATA), {})
+        topics = []
+        for channel in sorted(contents.channels.values(), key=lambda c: c.topic):
+            schema = contents.schemas.get(channel.schema_id)
+            count = counts.get(channel.id, 0)
+            losses = {k: v for k, v in recording.get(channel.topic, {}).items() if k in LOSS_FIELDS and v}
+            topics.append({"topic": channel.topic, "schema": schema.name if schema else "",
+                           "schema_encoding": schema.encoding if schema else "",
+                           "message_encoding": channel.message_encoding, "messages": count,
+                           "rate_hz": round((count - 1) / duration, 2) if count > 1 and duration > 0 else None,
+                           "losses": losses})
+        return {
+            "path": str(path),
+            "size_bytes": Path(path).stat().st_size,
+            "indexed": contents.indexed,
+            "cut": contents.cut,
+            "messages": stats.message_count if stats else 0,
+            "start_ns": start,
+            "end_ns": end,
+            "duration_s": duration,
+            "chunks": dict(sorted(contents.chunk_compression.items())),
+            "topics": topics,
+            "metadata": {m.name: dict(m.metadata) for m in contents.metadata if m.name != RECORDING_METADATA},
+            "attachments": [{"name": a.name, "media_type": a.media_type, "bytes": len(a.data)}
+                            for a in contents.attachments],
+        }
+
+
+def json_values(values: dict[str, str]) -> dict[str, Any]:
+    """A metadata record whose values are JSON texts, decoded."""
+    decoded = {}
+    for key, text in values.items():
+        try:
+            decoded[key] = json.loads(text)
+        except ValueError:
+            decoded[key] = text
+    return decoded

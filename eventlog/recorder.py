@@ -1,0 +1,223 @@
+"""The recorder: zenoh samples -> bounded queue -> MCAP file, losing nothing silently.
+
+The zenoh callback only copies the sample into a queue bounded in bytes; a writer thread decodes
+each payload against its schema, writes it, and counts everything: messages and bytes per topic,
+drops when the queue is full, gaps in a topic's ``seq``, and payloads that fail their schema (kept
+whole on ``eventlog/_invalid``) or exceed the size limit (refused, counted).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import msgspec
+import zenoh
+
+from schemas import Header, InvalidMessage, lookup, topics
+
+from .bus import KEY_ROOT, schema_of
+from .codec import decode, encode
+from .errors import EventlogError
+from .log_writer import LogWriter, session_metadata
+
+QUEUE_BYTES = 256 * 1024 * 1024
+"""Bound on the payload bytes waiting for the disk; past it samples are dropped and counted."""
+MAX_PAYLOAD = 16 * 1024 * 1024
+"""Payloads larger than this are refused and counted, never written."""
+FLUSH_SECONDS = 1.0
+"""The writer closes its chunk at least this often, so a killed recorder loses at most that."""
+PROGRESS_KEY = "_eventlog/recorder/progress"
+"""Where the recorder publishes how many samples it has taken off the bus (for flow control)."""
+RECORDING_METADATA = "recording"
+
+
+@dataclass
+class TopicStats:
+    """What the recorder saw on one topic."""
+
+    schema: str = ""
+    messages: int = 0
+    bytes: int = 0
+    dropped: int = 0
+    """Samples lost because the queue to the disk was full."""
+    gaps: int = 0
+    """Sequence numbers missing between consecutive messages (lost upstream)."""
+    restarts: int = 0
+    """Times the ``seq`` went backwards: the producer started again."""
+    invalid: int = 0
+    """Payloads that did not decode as their schema (kept on ``eventlog/_invalid``)."""
+    oversized: int = 0
+    """Payloads over the size limit (refused)."""
+    first_ns: int | None = None
+    last_ns: int | None = None
+    last_receive_ns: int | None = None
+
+
+class _Sample(msgspec.Struct, array_like=True):
+    key: str
+    payload: bytes
+    encoding: str
+    schema: str
+    received_ns: int
+
+
+class _HeaderOnly(msgspec.Struct):
+    header: Header
+
+
+_header_decoder = msgspec.json.Decoder(_HeaderOnly)
+
+
+class Recorder:
+    """Records every key under ``keyexprs`` from a zenoh session into one MCAP file."""
+
+    def __init__(self, session: zenoh.Session, output: str | Path, keyexprs: Sequence[str] = (KEY_ROOT,), *,
+                 scenario: str = "", seed: int | None = None, extra: dict[str, object] | None = None,
+                 queue_bytes: int = QUEUE_BYTES, max_payload: int = MAX_PAYLOAD):
+        self.output = Path(output)
+        self.stats: dict[str, TopicStats] = {}
+        self.error = ""
+        self._session = session
+        self._queue: deque[_Sample] = deque()
+        self._queued_bytes = 0
+        self._queue_bytes = queue_bytes
+        self._max_payload = max_payload
+        self._lock = threading.Lock()
+        self._ready = threading.Condition(self._lock)
+        self._stopping = False
+        self._taken = 0
+        self._last_seq: dict[str, int] = {}
+        self._latest_ns = 0
+        """The latest header stamp written: invalid payloads, having no stamp of their own, get it."""
+        self._writer = LogWriter(self.output)
+        self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
+        self._progress = session.declare_publisher(PROGRESS_KEY)
+        self._thread = threading.Thread(target=self._write_loop, name="eventlog-recorder", daemon=True)
+        self._thread.start()
+        self._subscribers = [session.declare_subscriber(k, self._on_sample) for k in keyexprs]
+
+    def _stats(self, topic: str) -> TopicStats:
+        stats = self.stats.get(topic)
+        if stats is None:
+            stats = self.stats[topic] = TopicStats()
+        return stats
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        """The zenoh callback: copy and enqueue, never block on the disk."""
+        received = time.time_ns()
+        key = str(sample.key_expr)
+        payload = sample.payload.to_bytes()
+        message_encoding, schema = schema_of(sample.encoding)
+        with self._lock:
+            stats = self._stats(key)
+            if len(payload) > self._max_payload:
+                stats.oversized += 1
+            elif self._queued_bytes + len(payload) > self._queue_bytes or self._stopping:
+                stats.dropped += 1
+            else:
+                self._queue.append(_Sample(key, payload, message_encoding, schema, received))
+                self._queued_bytes += len(payload)
+                self._ready.notify()
+
+    def _write_loop(self) -> None:
+        last_flush = time.monotonic()
+        try:
+            while True:
+                with self._lock:
+                    if not self._queue and not self._stopping:
+                        self._ready.wait(timeout=FLUSH_SECONDS / 4)
+                    batch = list(self._queue)
+                    self._queue.clear()
+                    self._queued_bytes = 0
+                    done = self._stopping and not batch
+                for sample in batch:
+                    self._write(sample)
+                if batch:
+                    self._taken += len(batch)
+                    self._progress.put(str(self._taken).encode())
+                if time.monotonic() - last_flush >= FLUSH_SECONDS or (batch and not self._queue):
+                    self._writer.flush()
+                    last_flush = time.monotonic()
+                if done:
+                    return
+        except OSError as e:
+            self.error = f"cannot write {self.output}: {e.strerror or e}"
+            with self._lock:
+                self._stopping = True
+
+    def _write(self, sample: _Sample) -> None:
+        stats = self._stats(sample.key)
+        if sample.encoding != "json" or lookup(sample.schema) is None:
+            reason = f"unknown schema {sample.schema!r}" if sample.encoding == "json" else \
+                f"unsupported encoding {sample.encoding!r}"
+            self._write_invalid(sample, stats, reason)
+            return
+        try:
+            decode(sample.schema, sample.payload)
+            header = _header_decoder.decode(sample.payload).header
+        except msgspec.DecodeError as e:
+            self._write_invalid(sample, stats, str(e))
+            return
+        if stats.schema and stats.schema != sample.schema:
+            self._write_invalid(sample, stats, f"schema {sample.schema} on a topic recorded as {stats.schema}")
+            return
+        stats.schema = sample.schema
+        self._count_sequence(sample.key, header.seq, stats)
+        channel = self._writer.channel(sample.key, sample.schema)
+        self._writer.write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
+        stats.messages += 1
+        stats.bytes += len(sample.payload)
+        stats.first_ns = header.stamp_ns if stats.first_ns is None else min(stats.first_ns, header.stamp_ns)
+        stats.last_ns = header.stamp_ns if stats.last_ns is None else max(stats.last_ns, header.stamp_ns)
+        stats.last_receive_ns = sample.received_ns
+        self._latest_ns = max(self._latest_ns, header.stamp_ns)
+
+    def _count_sequence(self, topic: str, seq: int, stats: TopicStats) -> None:
+        last = self._last_seq.get(topic)
+        if last is not None:
+            if seq > last + 1:
+                stats.gaps += seq - last - 1
+            elif seq <= last:
+                stats.restarts += 1
+        self._last_seq[topic] = seq
+
+    def _write_invalid(self, sample: _Sample, stats: TopicStats, error: str) -> None:
+        stats.invalid += 1
+        invalid = self._stats(topics.INVALID)
+        event = InvalidMessage(header=Header(seq=invalid.messages, stamp_ns=self._latest_ns, frame_id=""),
+                               topic=sample.key, schema=sample.schema, error=error, payload=sample.payload)
+        data = encode(event)
+        channel = self._writer.channel(topics.INVALID, InvalidMessage.__schema__)
+        self._writer.write_bytes(channel, data, self._latest_ns, sample.received_ns, invalid.messages)
+        invalid.schema = InvalidMessage.__schema__
+        invalid.messages += 1
+        invalid.bytes += len(data)
+
+    @property
+    def taken(self) -> int:
+        """Samples taken off the queue and written so far."""
+        return self._taken
+
+    def stop(self) -> dict[str, TopicStats]:
+        """Stop listening, write what is queued, the ``recording`` metadata and the summary."""
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
+        with self._lock:
+            self._stopping = True
+            self._ready.notify()
+        self._thread.join()
+        self._progress.undeclare()
+        try:
+            self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode()
+                                                       for t, s in sorted(self.stats.items())})
+            self._writer.close()
+        except OSError as e:
+            self.error = self.error or f"cannot finish {self.output}: {e.strerror or e}"
+        if self.error:
+            raise EventlogError(self.error)
+        return self.stats
