@@ -1,0 +1,120 @@
+"""Choosing consumers and their parameters from names and ``--set consumer.param=value`` strings."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import msgspec
+
+from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError
+
+from .errors import EventlogError
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class ConsumerSpec:
+    """One consumer to build: its class, parameters, and the files its parameters name."""
+
+    cls: type[Consumer]
+    params: msgspec.Struct
+    files: dict[str, bytes]
+
+    @property
+    def params_hash(self) -> str:
+        return hashlib.sha256(msgspec.json.encode(self.params)).hexdigest()
+
+    def file_hashes(self) -> dict[str, str]:
+        return {name: hashlib.sha256(data).hexdigest() for name, data in sorted(self.files.items())}
+
+    def build(self) -> Consumer:
+        return self.cls(self.params, self.files)
+
+
+def parse_settings(settings: Iterable[str]) -> dict[str, dict[str, object]]:
+    """``["finddd.cells=4", ...]`` -> ``{"finddd": {"cells": 4}}``; values are JSON, else strings."""
+    parsed: dict[str, dict[str, object]] = {}
+    for setting in settings:
+        key, eq, text = setting.partition("=")
+        name, dot, param = key.strip().partition(".")
+        if not eq or not dot or not name or not param:
+            raise EventlogError(f"--set {setting!r}: expected consumer.param=value")
+        try:
+            value: object = msgspec.json.decode(text.encode())
+        except msgspec.DecodeError:
+            value = text
+        parsed.setdefault(name, {})[param] = value
+    return parsed
+
+
+def specs_for(names: Sequence[str] | None, settings: dict[str, dict[str, object]],
+              available_topics: Iterable[str] = ()) -> list[ConsumerSpec]:
+    """The consumers named (all that can run on ``available_topics`` when None), with parameters set."""
+    for name in settings:
+        if name not in CONSUMERS:
+            raise EventlogError(f"--set {name}.…: no consumer named {name} ({known()})")
+    chosen = list(names) if names else default_consumers(set(available_topics))
+    for name in chosen:
+        if name not in CONSUMERS:
+            raise EventlogError(f"no consumer named {name} ({known()})")
+    for name in settings:
+        if name not in chosen:
+            raise EventlogError(f"--set {name}.…: consumer {name} is not among those run ({', '.join(chosen)})")
+    return [_spec(CONSUMERS[name], settings.get(name, {})) for name in chosen]
+
+
+def known() -> str:
+    return "known: " + ", ".join(sorted(CONSUMERS)) if CONSUMERS else "none are registered"
+
+
+def default_consumers(topics: set[str]) -> list[str]:
+    """Every consumer fed, directly or through others, by at least one of ``topics``."""
+    chosen: list[str] = []
+    reachable = set(topics)
+    grew = True
+    while grew:
+        grew = False
+        for name, cls in sorted(CONSUMERS.items()):
+            if name not in chosen and reachable.intersection(cls.inputs):
+                chosen.append(name)
+                reachable.update(cls.outputs)
+                grew = True
+    return sorted(chosen)
+
+
+def _spec(cls: type[Consumer], overrides: dict[str, object]) -> ConsumerSpec:
+    fields = {f.name: f for f in msgspec.structs.fields(cls.Params)}
+    for param in overrides:
+        if param not in fields:
+            raise EventlogError(f"consumer {cls.name} has no parameter {param} "
+                                f"(parameters: {', '.join(fields) or 'none'})")
+    values = msgspec.to_builtins(cls.Params())
+    values.update(overrides)
+    try:
+        params = msgspec.convert(values, cls.Params)
+    except msgspec.ValidationError as e:
+        raise EventlogError(f"consumer {cls.name}: bad parameter: {e}") from None
+    files = {name: _read_param_file(cls.name, name, getattr(params, name)) for name in cls.file_params}
+    return ConsumerSpec(cls, params, files)
+
+
+def _read_param_file(consumer: str, param: str, value: object) -> bytes:
+    path = Path(str(value))
+    candidates = [path] if path.is_absolute() else [Path.cwd() / path, PROJECT_ROOT / path]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate.read_bytes()
+    raise EventlogError(f"consumer {consumer}: {param} file {value} not found")
+
+
+def build_graph(specs: Sequence[ConsumerSpec]) -> ConsumerGraph:
+    """The wired graph of freshly built consumers."""
+    try:
+        return ConsumerGraph([spec.build() for spec in specs])
+    except (GraphError, ValueError) as e:
+        raise EventlogError(str(e)) from None
+

@@ -1,0 +1,142 @@
+"""Replay: a recording, read in (log_time, topic, seq) order, through a consumer graph into a results file.
+
+Results files hold only derived channels and a ``provenance`` metadata record. Nothing in them
+depends on the wall clock, the process or the order messages arrived in: replaying the same
+recording gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__
+from .consumer_setup import ConsumerSpec, build_graph
+from .errors import EventlogError
+from .log_reader import LogReader
+from .log_writer import LogWriter
+from .output import atomic_output
+
+PROVENANCE = "provenance"
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    input: str
+    output: str
+    events_in: int
+    events_out: int
+    span_ns: int
+    """Log time covered by the input events."""
+
+
+def sha256_of(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def provenance(input_path: Path, specs: Sequence[ConsumerSpec]) -> dict[str, str]:
+    """What a results file was derived from: the input's hash, each consumer's version and parameters."""
+    record = {"input_sha256": sha256_of(input_path), "input_name": input_path.name, "eventlog_version": __version__}
+    for spec in specs:
+        record[f"consumer.{spec.cls.name}"] = json.dumps(
+            {"version": spec.cls.version, "params_sha256": spec.params_hash, "files_sha256": spec.file_hashes()},
+            sort_keys=True)
+    return record
+
+
+def check_recording(reader: LogReader) -> None:
+    """Refuse a results file where a recording is expected."""
+    if any(m.name == PROVENANCE for m in reader.contents.metadata):
+        raise EventlogError(f"{reader.path}: is a results file (it has provenance), not a recording")
+
+
+def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *, force: bool = False,
+                progress: Callable[[int], None] | None = None) -> ReplayResult:
+    """Replay one recording through fresh consumers built from ``specs`` into ``output``."""
+    with LogReader(input_path) as reader:
+        check_recording(reader)
+        graph = build_graph(specs)
+        schemas = _topic_schemas(reader)
+        events_in = events_out = 0
+        first = last = None
+        with atomic_output(output, force=force) as tmp, LogWriter(tmp) as writer:
+            writer.metadata(PROVENANCE, provenance(input_path, specs))
+            for topic, schema in sorted(graph.output_schemas.items()):
+                writer.channel(topic, schema.__schema__)
+            for topic, event in reader.events(sorted(graph.inputs & schemas.keys())):
+                for out_topic, derived in graph.feed(topic, event):
+                    writer.write(out_topic, derived)
+                    events_out += 1
+                events_in += 1
+                stamp = event.header.stamp_ns
+                first = stamp if first is None else first
+                last = stamp
+                if progress is not None and events_in % 256 == 0:
+                    progress(256)
+            for out_topic, derived in graph.finish():
+                writer.write(out_topic, derived)
+                events_out += 1
+        if progress is not None:
+            progress(events_in % 256)
+    return ReplayResult(str(input_path), str(output), events_in, events_out,
+                        0 if first is None else last - first)
+
+
+def _topic_schemas(reader: LogReader) -> dict[str, str]:
+    """Each topic's schema name; a topic carrying two schemas is refused."""
+    contents = reader.contents
+    found: dict[str, str] = {}
+    for channel in contents.channels.values():
+        schema = contents.schemas.get(channel.schema_id)
+        name = schema.name if schema else ""
+        if found.setdefault(channel.topic, name) != name:
+            raise EventlogError(f"{reader.path}: topic {channel.topic} has two schemas, {found[channel.topic]} and {name}")
+    return found
+
+
+def check_inputs_agree(paths: Sequence[Path]) -> None:
+    """Refuse inputs that carry the same topic with different schemas."""
+    seen: dict[str, tuple[str, Path]] = {}
+    for path in paths:
+        with LogReader(path) as reader:
+            check_recording(reader)
+            for topic, schema in _topic_schemas(reader).items():
+                other = seen.setdefault(topic, (schema, path))
+                if other[0] != schema:
+                    raise EventlogError(f"topic {topic} has schema {other[0]} in {other[1]} but {schema} in {path}")
+
+
+def output_paths(inputs: Sequence[Path], output: Path) -> list[Path]:
+    """One input writes ``output``; several write ``<output>/<stem>.results.mcap`` each."""
+    if len(inputs) == 1 and not output.is_dir():
+        return [output]
+    if not output.is_dir():
+        raise EventlogError(f"{output}: with several inputs, -o must be an existing directory")
+    names = [p.stem for p in inputs]
+    if len(set(names)) != len(names):
+        raise EventlogError("several inputs share a file name; replay them into separate directories")
+    return [output / f"{name}.results.mcap" for name in names]
+
+
+def replay_many(inputs: Sequence[Path], outputs: Sequence[Path], specs: Sequence[ConsumerSpec], *, jobs: int = 1,
+                force: bool = False, progress: Callable[[int], None] | None = None) -> list[ReplayResult]:
+    """Replay each input into its output, in ``jobs`` parallel processes when more than one."""
+    if jobs <= 1 or len(inputs) == 1:
+        return [replay_file(i, o, specs, force=force, progress=progress) for i, o in zip(inputs, outputs)]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(replay_file, i, o, specs, force=force) for i, o in zip(inputs, outputs)]
+        results = []
+        for future in futures:
+            result = future.result()
+            if progress is not None:
+                progress(result.events_in)
+            results.append(result)
+        return results
