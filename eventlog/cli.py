@@ -8,7 +8,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
 from rich.table import Table
@@ -16,6 +16,9 @@ from rich.table import Table
 from .bus import DEFAULT_LISTEN, KEY_ROOT, open_session
 from .console import err, human_bytes, out
 from .errors import EventlogError
+
+if TYPE_CHECKING:
+    from .scenarios import ScenarioArgs
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Record, replay, diff and view robot grasping experiments.")
@@ -40,12 +43,26 @@ def record(
     connect: Connect = [],
     duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
+    scenario: Annotated[Optional[str], typer.Option(help="Run simulated producers: teach or laser.")] = None,
+    trials: Annotated[int, typer.Option(help="Scenario trials.")] = 10,
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    buttons: Annotated[int, typer.Option(help="Teach: shirt buttons closed, 1 or 2.")] = 2,
+    users: Annotated[int, typer.Option(help="Laser: simulated users after the ideal one.")] = 0,
+    realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
 ) -> None:
-    """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration."""
+    """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration.
+
+    With --scenario, simulated producers publish the experiment over zenoh into the recorder.
+    """
     from .output import check_output
     from .recorder import Recorder
 
     check_output(output, force=force)
+    if scenario is not None:
+        from .scenarios import ScenarioArgs
+
+        record_scenario(ScenarioArgs(scenario, seed, trials, buttons, users), output, realtime)
+        return
     stop = stop_on_signals()
     session = open_session(listen or ([] if connect else [DEFAULT_LISTEN]), connect)
     recorder = Recorder(session, output, keyexprs or [KEY_ROOT])
@@ -56,6 +73,22 @@ def record(
     finally:
         session.close()
     print_recording(output, stats)
+
+
+def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None:
+    """Run a scenario's producers into a recorder and print what was recorded."""
+    from .scenario import record_session
+    from .scenarios import scenario_events
+
+    options.check()
+    err.print(f"recording scenario {options.scenario} (seed {options.seed}) into {output}")
+    report = record_session(scenario_events(options), output, scenario=options.scenario, seed=options.seed,
+                            extra=options.metadata(), realtime=realtime)
+    print_recording(output, report.recorded)
+    err.print(f"{report.simulated_s:.1f} simulated s in {report.wall_s:.1f} s wall")
+    if report.producer_error:
+        raise EventlogError(f"a producer failed ({report.producer_error}); the file holds everything before it; "
+                            f"topics stopped: {', '.join(report.stopped_topics)}")
 
 
 def print_recording(output: Path, stats: dict) -> None:

@@ -1,0 +1,88 @@
+"""The two experiments as event streams: producers wired to the consumers that answer them live.
+
+In the teach scenario the simulated user starts from the robot's proposed grasp, so each trial's
+sensor events go through the same baseline consumers that replay runs, and their proposal is
+handed back to the producer.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass
+
+from consumers import CONSUMERS
+from schemas import Event, GraspPoint
+from schemas.teach import BASELINE_GRASP
+
+from .consumer_setup import build_graph, specs_for
+from .errors import EventlogError
+
+SCENARIOS = ("teach", "laser")
+
+
+@dataclass(frozen=True)
+class ScenarioArgs:
+    """What a scenario run is made from; recorded whole in the file's ``session`` metadata."""
+
+    scenario: str
+    seed: int
+    trials: int = 10
+    buttons: int = 2
+    users: int = 0
+    frames_per_trial: int = 3
+
+    def check(self) -> None:
+        if self.scenario not in SCENARIOS:
+            raise EventlogError(f"unknown scenario {self.scenario!r} (known: {', '.join(SCENARIOS)})")
+        if self.trials < 1:
+            raise EventlogError(f"--trials must be at least 1, not {self.trials}")
+        if self.seed < 0 or self.seed >= 2**63:
+            raise EventlogError(f"--seed must be an integer from 0 to 2^63-1, not {self.seed}")
+        if self.scenario == "teach" and self.buttons not in (1, 2):
+            raise EventlogError(f"--buttons must be 1 or 2, not {self.buttons}")
+        if self.users < 0:
+            raise EventlogError(f"--users must be >= 0, not {self.users}")
+
+    def metadata(self) -> dict[str, object]:
+        return {k: v for k, v in asdict(self).items() if k not in ("scenario", "seed")}
+
+
+def upstream_of(topic: str) -> list[str]:
+    """The consumers needed to derive ``topic``: its writer and everything that feeds it."""
+    writers = {t: name for name, cls in CONSUMERS.items() for t in cls.outputs}
+    needed: list[str] = []
+    pending = [topic]
+    while pending:
+        name = writers.get(pending.pop())
+        if name is not None and name not in needed:
+            needed.append(name)
+            pending.extend(CONSUMERS[name].inputs)
+    return sorted(needed)
+
+
+def baseline_proposer(settings: dict[str, dict[str, object]] | None = None) -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
+    """``propose(trial_events)``: the robot's baseline grasp for one trial, by the replay consumers."""
+    specs = specs_for(upstream_of(BASELINE_GRASP), settings or {})
+
+    def propose(events: Sequence[tuple[str, Event]]) -> GraspPoint:
+        graph = build_graph(specs)
+        derived = [d for topic, event in events for d in graph.feed(topic, event)] + graph.finish()
+        proposals = [event for topic, event in derived if topic == BASELINE_GRASP]
+        if not proposals or not isinstance(proposals[-1], GraspPoint):
+            raise EventlogError("the baseline consumers proposed no grasp for a trial")
+        return proposals[-1]
+
+    return propose
+
+
+def scenario_events(args: ScenarioArgs) -> Iterator[tuple[str, Event]]:
+    """The events of one scenario run, in stamp order."""
+    args.check()
+    if args.scenario == "teach":
+        from producers.teach import teach_session
+
+        return teach_session(args.seed, args.trials, args.buttons, baseline_proposer(),
+                             frames_per_trial=args.frames_per_trial)
+    from producers.laser_session import laser_session
+
+    return laser_session(args.seed, users=args.users)
