@@ -36,11 +36,15 @@ class ConsumerSpec:
 
 
 def parse_settings(settings: Iterable[str]) -> dict[str, dict[str, object]]:
-    """``["finddd.cells=4", ...]`` -> ``{"finddd": {"cells": 4}}``; values are JSON, else strings."""
+    """``["teach.lapel.max_frames=4", ...]`` -> ``{"teach.lapel": {"max_frames": 4}}``.
+
+    The parameter is the part after the last dot (consumer names may hold dots); values are
+    JSON where they parse as JSON, else strings.
+    """
     parsed: dict[str, dict[str, object]] = {}
     for setting in settings:
         key, eq, text = setting.partition("=")
-        name, dot, param = key.strip().partition(".")
+        name, dot, param = key.strip().rpartition(".")
         if not eq or not dot or not name or not param:
             raise EventlogError(f"--set {setting!r}: expected consumer.param=value")
         try:
