@@ -2,5 +2,6 @@
 
 from .base import CONSUMERS, Consumer, NoParams, Output
 from .graph import ConsumerGraph, GraphError
+from . import teach  # noqa: F401  (registers the teach consumers)
 
 __all__ = ["CONSUMERS", "Consumer", "ConsumerGraph", "GraphError", "NoParams", "Output"]

@@ -9,6 +9,7 @@ from .log import InvalidMessage
 from .robot import JointState, RobotCommand
 from .sensors import CollarBox, LaserButton, LaserSample, LeapFrame, LeapGesture
 from .session import TrialStart
+from .teach import GraspFeatures, LapelScores, TeachEvaluation, TeachSkip, VarModel
 from .truth import ObjectTruth, ShirtTruth
 
 __all__ = [
@@ -19,4 +20,5 @@ __all__ = [
     "InvalidMessage", "JointState", "RobotCommand",
     "CollarBox", "LaserButton", "LaserSample", "LeapFrame", "LeapGesture",
     "TrialStart", "ObjectTruth", "ShirtTruth",
+    "GraspFeatures", "LapelScores", "TeachEvaluation", "TeachSkip", "VarModel",
 ]

@@ -1,0 +1,82 @@
+"""The baseline grasp: the best lapel score of the collar box, at the default depth and yaw."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+
+import msgspec
+import numpy as np
+
+from schemas import Event, GraspPoint, topics
+from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, LapelScores
+
+from ..base import Output
+from ..graph import ConsumerGraph
+from .camera_state import CAMERA_TOPICS, CameraState
+from .lapel import LapelParams, LapelScorer, score_map
+from .skips import TeachConsumer
+
+
+class BaselineParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    grasp_depth_m: float = 0.0
+    """Added to the measured surface depth at the best pixel (the robot's constant grasp depth)."""
+    theta: float = 0.0
+    """The robot's constant gripper yaw about the world vertical, rad."""
+
+
+class BaselineGrasp(TeachConsumer):
+    """Proposes the argmax of each trial's lapel score map as the robot's grasp (source "baseline")."""
+
+    name = "teach.baseline"
+    version = "1"
+    Params = BaselineParams
+    inputs = (topics.TRIAL, LAPEL_SCORES, *CAMERA_TOPICS)
+    outputs = {BASELINE_GRASP: GraspPoint}
+
+    def __init__(self, params: BaselineParams | None = None, files: Mapping[str, bytes] | None = None):
+        super().__init__(params, files)
+        self.camera = CameraState()
+
+    def on_event(self, topic: str, event: Event) -> Iterable[Output]:
+        if isinstance(event, LapelScores):
+            return self._propose(event)
+        if topic in CAMERA_TOPICS:
+            error = self.camera.take(event)
+            return [self.skip(topic, error, event.header.stamp_ns)] if error else ()
+        return ()
+
+    def _propose(self, event: LapelScores) -> list[Output]:
+        stamp = event.header.stamp_ns
+        missing = self.camera.missing()
+        if missing:
+            return [self.skip(LAPEL_SCORES, f"{missing}, cannot place the baseline grasp", stamp, event.trial)]
+        scores, depth = score_map(event)
+        i, j = np.unravel_index(int(np.argmax(scores)), scores.shape)
+        if scores[i, j] <= 0.0:
+            return [self.skip(LAPEL_SCORES, "the score map is zero everywhere", stamp, event.trial)]
+        u, v = event.u0 + float(j), event.v0 + float(i)
+        z = float(depth[i, j]) + self.params.grasp_depth_m
+        header = self.header(BASELINE_GRASP, stamp, self.camera.world_frame)
+        return [(BASELINE_GRASP, self.camera.grasp(header, event.trial, "baseline", u, v, z, self.params.theta))]
+
+
+class Proposer:
+    """The robot's proposal for one trial, computed live by the same consumer chain as in replay.
+
+    ``propose(events)`` takes the trial's events so far (calibration, pose, depth, collar box, in
+    stream order) and returns the baseline grasp, or None when the chain could not place one.
+    """
+
+    def __init__(self, model: bytes, lapel: LapelParams | None = None, baseline: BaselineParams | None = None):
+        self.model = model
+        self.lapel = lapel or LapelParams()
+        self.baseline = baseline or BaselineParams()
+
+    def __call__(self, events: Sequence[tuple[str, Event]]) -> GraspPoint | None:
+        graph = ConsumerGraph([LapelScorer(self.lapel, {"model": self.model}), BaselineGrasp(self.baseline)])
+        proposal = None
+        for topic, event in events:
+            for out_topic, out in graph.feed(topic, event):
+                if out_topic == BASELINE_GRASP and isinstance(out, GraspPoint):
+                    proposal = out
+        return proposal

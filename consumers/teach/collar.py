@@ -1,0 +1,49 @@
+"""The collar region of a trial: its box in the image, the fused depth and its descriptors."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from schemas import CollarBox
+
+from .camera import InputError, Intrinsics
+from .finddd import FindddParams, finddd
+
+Box = tuple[int, int, int, int]
+"""(u0, v0, u1, v1): pixels u0 <= u < u1, v0 <= v < v1."""
+
+
+def clip_box(box: CollarBox, width: int, height: int) -> Box:
+    """The collar box clipped to the image; an error when nothing of it is inside."""
+    u0, v0 = max(box.u0, 0), max(box.v0, 0)
+    u1, v1 = min(box.u1, width), min(box.v1, height)
+    if u1 - u0 < 1 or v1 - v0 < 1:
+        raise InputError(f"collar box u {box.u0}..{box.u1} v {box.v0}..{box.v1} is empty or outside "
+                         f"the {width}x{height} image")
+    return u0, v0, u1, v1
+
+
+def fuse_depth(frames: Sequence[np.ndarray]) -> np.ndarray:
+    """Per-pixel median of the valid (non-zero) readings of same-size depth frames; 0 where none."""
+    stack = np.stack(frames).astype(np.float32)
+    stack[stack <= 0] = np.nan
+    count = np.sum(~np.isnan(stack), axis=0)
+    ordered = np.sort(stack, axis=0)
+    lo = np.take_along_axis(ordered, np.maximum((count - 1) // 2, 0)[None], axis=0)[0]
+    hi = np.take_along_axis(ordered, np.maximum(count // 2, 0)[None], axis=0)[0]
+    fused = 0.5 * (lo + hi)
+    fused[count == 0] = 0.0
+    return fused
+
+
+def collar_descriptors(depth: np.ndarray, intr: Intrinsics, box: Box, params: FindddParams) -> np.ndarray:
+    """FINDDD descriptors (D, h, w) of the box pixels, computed on the box plus the margin the
+    descriptors depend on (depth outside the image counts as missing)."""
+    u0, v0, u1, v1 = box
+    m = params.margin
+    h, w = depth.shape
+    cu0, cv0, cu1, cv1 = max(u0 - m, 0), max(v0 - m, 0), min(u1 + m, w), min(v1 + m, h)
+    crop = depth[cv0:cv1, cu0:cu1]
+    return finddd(crop, intr.shifted(cu0, cv0), params, (u0 - cu0, v0 - cv0, u1 - cu0, v1 - cv0))

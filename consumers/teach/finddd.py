@@ -1,0 +1,171 @@
+"""FINDDD: Fast Integral Normal 3D descriptors of a depth image (Ramisa et al., IROS 2013).
+
+Plain functions, arrays in and arrays out. Surface normals come from the smoothed depth; each
+normal votes softly into orientation bins spread over the hemisphere facing the camera; one
+integral image per bin gives every cell sum in four lookups; the descriptor of a pixel is the
+concatenation of the bin sums of a ``grid`` x ``grid`` array of ``cell``-pixel cells centred on it,
+L2-normalised. Everything is vectorised over pixels.
+"""
+
+from __future__ import annotations
+
+import cv2
+import msgspec
+import numpy as np
+
+from .camera import Intrinsics
+
+
+class FindddParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The descriptor's shape; a lapel model stores the ones it was trained with."""
+
+    rings: tuple[int, ...] = (1, 6, 10)
+    """Bins per ring of the hemisphere, from the pole (camera axis) outwards."""
+    smooth: int = 2
+    """Radius (px) of the box filter that smooths depth before differencing."""
+    step: int = 2
+    """Half-width (px) of the central differences that give the surface tangents."""
+    cell: int = 5
+    """Side (px) of one descriptor cell."""
+    grid: int = 3
+    """Cells per side of the patch around a pixel."""
+
+    @property
+    def bins(self) -> int:
+        return sum(self.rings)
+
+    @property
+    def dims(self) -> int:
+        return self.grid * self.grid * self.bins
+
+    @property
+    def margin(self) -> int:
+        """Pixels around a region that its descriptors depend on."""
+        return (self.grid * self.cell) // 2 + 1 + self.smooth + self.step
+
+
+def hemisphere_bins(rings: tuple[int, ...]) -> tuple[np.ndarray, float]:
+    """Bin centres (B, 3), unit vectors in the camera frame facing the camera (z < 0), and
+    the polar spacing between rings (rad). Ring i lies at polar angle i * spacing, with
+    spacing = (pi/2) / (len(rings) - 1/2) so the last ring covers normals up to grazing."""
+    if not rings or rings[0] != 1 or any(n < 1 for n in rings):
+        raise ValueError(f"rings {rings} must start with the single pole bin and count >= 1 per ring")
+    spacing = (np.pi / 2) / (len(rings) - 0.5) if len(rings) > 1 else np.pi / 2
+    centres = []
+    for i, n in enumerate(rings):
+        polar = i * spacing
+        for j in range(n):
+            az = 2 * np.pi * j / n
+            centres.append((np.sin(polar) * np.cos(az), np.sin(polar) * np.sin(az), -np.cos(polar)))
+    return np.asarray(centres, dtype=np.float32), float(spacing)
+
+
+def smooth_depth(depth: np.ndarray, radius: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean depth over a (2r+1)^2 box, counting valid (non-zero) pixels only, and the mask of
+    pixels that had depth themselves."""
+    valid = depth > 0
+    if radius <= 0:
+        return depth.astype(np.float32), valid
+    k = (2 * radius + 1, 2 * radius + 1)
+    total = cv2.boxFilter(depth.astype(np.float32), -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
+    count = cv2.boxFilter(valid.astype(np.float32), -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
+    out = np.zeros_like(total)
+    np.divide(total, count, out=out, where=count > 0)
+    return out, valid
+
+
+def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2, step: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Unit surface normals (H, W, 3) in the camera frame, turned towards the camera, and their
+    validity mask (the pixel and its four difference neighbours have depth)."""
+    z, valid = smooth_depth(depth, smooth)
+    h, w = z.shape
+    us = (np.arange(w, dtype=np.float32) - intr.cx) / intr.fx
+    vs = (np.arange(h, dtype=np.float32) - intr.cy) / intr.fy
+    pts = np.empty((h, w, 3), np.float32)
+    pts[..., 0] = us[None, :] * z
+    pts[..., 1] = vs[:, None] * z
+    pts[..., 2] = z
+    s = step
+    du = np.zeros_like(pts)
+    dv = np.zeros_like(pts)
+    du[:, s:-s] = pts[:, 2 * s:] - pts[:, : -2 * s]
+    dv[s:-s] = pts[2 * s:] - pts[: -2 * s]
+    n = np.cross(dv, du)
+    ok = np.zeros((h, w), bool)
+    ok[s:-s, s:-s] = (valid[s:-s, s:-s] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s]
+                      & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
+    norm = np.linalg.norm(n, axis=2)
+    ok &= norm > 0
+    n /= np.where(ok, norm, 1.0)[..., None]
+    n[n[..., 2] > 0] *= -1.0
+    n[~ok] = 0.0
+    return n, ok
+
+
+def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spacing: float) -> np.ndarray:
+    """Votes (B, H, W): a valid normal n gives each bin c within ``spacing`` of it the weight
+    cos(n, c) - cos(spacing) (falling to 0 at that distance), normalised to sum 1 over the
+    bins; invalid pixels vote nothing."""
+    h, w = valid.shape
+    cos = centres @ normals.reshape(-1, 3).T
+    cos -= np.float32(np.cos(spacing))
+    np.maximum(cos, 0.0, out=cos)
+    total = cos.sum(axis=0)
+    scale = np.zeros_like(total)
+    np.divide(valid.reshape(-1).astype(np.float32), total, out=scale, where=total > 0)
+    cos *= scale
+    return cos.reshape(centres.shape[0], h, w)
+
+
+def integral_image(plane: np.ndarray) -> np.ndarray:
+    """The integral image (H+1, W+1) float64 of one bin's votes: I[y, x] = sum of plane[:y, :x]."""
+    return cv2.integral(np.ascontiguousarray(plane, dtype=np.float32), sdepth=cv2.CV_64F)
+
+
+def cell_sums(integral: np.ndarray, cell: int) -> np.ndarray:
+    """Sums (H-cell+1, W-cell+1) of every cell x cell window, indexed by its top-left pixel:
+    four lookups in the integral image."""
+    c = cell
+    s = integral[c:, c:] - integral[:-c, c:] - integral[c:, :-c] + integral[:-c, :-c]
+    return s.astype(np.float32)
+
+
+def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
+                           region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """Dense descriptors (grid*grid*B, h, w), channel-first, of the pixels of ``region`` =
+    (u0, v0, u1, v1) (default the whole image). Component ``k * B + b`` is the sum of bin b's
+    votes over cell k of the grid*grid patch centred on the pixel (cells row-major); each
+    descriptor is L2-normalised. Cells reaching outside the image count no votes."""
+    b, h, w = votes.shape
+    u0, v0, u1, v1 = region if region is not None else (0, 0, w, h)
+    rh, rw = v1 - v0, u1 - u0
+    half = (grid * cell) // 2
+    pad = half + cell
+    offsets = [(pad + v0 - half + i * cell, pad + u0 - half + j * cell) for i in range(grid) for j in range(grid)]
+    sums = []
+    energy = None
+    for k in range(b):
+        plane = cv2.copyMakeBorder(votes[k], pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
+        s = cell_sums(integral_image(plane), cell)
+        sums.append(s)
+        energy = s * s if energy is None else cv2.accumulateSquare(s, energy)
+    norm2 = np.zeros((rh, rw), np.float32)
+    for top, left in offsets:
+        norm2 += energy[top:top + rh, left:left + rw]
+    inv = np.zeros_like(norm2)
+    np.divide(1.0, np.sqrt(norm2), out=inv, where=norm2 > 0)
+    out = np.empty((len(offsets), b, rh, rw), np.float32)
+    for c, (top, left) in enumerate(offsets):
+        for k in range(b):
+            cv2.multiply(sums[k][top:top + rh, left:left + rw], inv, dst=out[c, k])
+    return out.reshape(len(offsets) * b, rh, rw)
+
+
+def finddd(depth: np.ndarray, intr: Intrinsics, params: FindddParams,
+           region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """FINDDD descriptors (params.dims, h, w), channel-first, of ``region`` (u0, v0, u1, v1) of a depth image
+    in metres (0 = missing), or of every pixel."""
+    normals, valid = surface_normals(depth, intr, params.smooth, params.step)
+    centres, spacing = hemisphere_bins(params.rings)
+    votes = soft_votes(normals, valid, centres, spacing)
+    return descriptors_from_votes(votes, params.cell, params.grid, region)

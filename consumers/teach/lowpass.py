@@ -1,0 +1,39 @@
+"""A causal Butterworth low-pass run one sample at a time, with its state carried between calls."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+
+class CausalLowPass:
+    """Butterworth low-pass (``scipy.signal.butter``) applied frame by frame to a vector signal.
+
+    The difference equation runs in transposed direct form II, as ``scipy.signal.lfilter`` does.
+    The state starts at the steady state of the first sample (``lfilter_zi`` times it), so a hand
+    held still passes unchanged instead of rising from zero.
+    """
+
+    def __init__(self, order: int, cutoff: float):
+        b, a = signal.butter(order, cutoff)
+        self.b = np.asarray(b, float)
+        self.a = np.asarray(a, float)
+        self.zi = signal.lfilter_zi(self.b, self.a)
+        self.state: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the signal; the next sample starts the filter afresh."""
+        self.state = None
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample (channels,) and return the output sample."""
+        x = np.asarray(x, float)
+        if self.state is None:
+            self.state = np.outer(self.zi, x)
+        z = self.state
+        y = self.b[0] * x + z[0]
+        n = len(z)
+        for i in range(n - 1):
+            z[i] = self.b[i + 1] * x + z[i + 1] - self.a[i + 1] * y
+        z[n - 1] = self.b[n] * x - self.a[n] * y
+        return y

@@ -1,0 +1,41 @@
+"""Skip reports shared by the teach consumers: bad input becomes an event, never an exception."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import ClassVar
+
+import msgspec
+
+from schemas import TrialStart
+from schemas.teach import TeachSkip, skipped_topic
+
+from ..base import Consumer, Output
+
+
+class TeachConsumer(Consumer):
+    """A teach consumer: tracks the current trial and reports unusable inputs on its skip topic."""
+
+    skip_topic: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        if "name" in cls.__dict__:
+            cls.skip_topic = skipped_topic(cls.name)
+            cls.outputs = {**cls.outputs, cls.skip_topic: TeachSkip}
+
+    def __init__(self, params: msgspec.Struct | None = None, files: Mapping[str, bytes] | None = None):
+        super().__init__(params, files)
+        self.trial = -1
+        self.trial_stamp_ns = 0
+
+    def start_trial(self, event: TrialStart) -> None:
+        """Remember which trial the following events belong to."""
+        self.trial = event.trial
+        self.trial_stamp_ns = event.header.stamp_ns
+
+    def skip(self, topic: str, reason: str, stamp_ns: int, trial: int | None = None) -> Output:
+        """A skip report naming the trial and the topic of the input that could not be used."""
+        t = self.trial if trial is None else trial
+        return self.skip_topic, TeachSkip(header=self.header(self.skip_topic, stamp_ns), consumer=self.name,
+                                          trial=t, topic=topic, reason=f"trial {t}, {topic}: {reason}")

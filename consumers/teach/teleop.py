@@ -1,0 +1,142 @@
+"""Leap Motion teleoperation: the filtered, scaled hand moves the gripper from the robot's proposal;
+a finger tap closes it, and that gripper pose is the user's grasp label X = (u, v, z, theta)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import Literal
+
+import msgspec
+import numpy as np
+
+from schemas import (Event, FrameTransform, GraspPoint, LeapFrame, LeapGesture, Pose, Quaternion, RobotCommand,
+                     TrialStart, topics)
+from schemas.teach import BASELINE_GRASP, TEACH_COMMAND, USER_GRASP
+
+from ..base import Output
+from .camera import InputError, Rigid, as_vector3, vector
+from .camera_state import CAMERA_TOPICS, CameraState
+from .lowpass import CausalLowPass
+from .skips import TeachConsumer
+
+ROBOT = "teach_arm"
+
+
+class TeleopParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    order: int = 1
+    cutoff: float = 0.5
+    """Butterworth cut-off, normalised to Nyquist (paper Sec. 2.1: first order, 0.5)."""
+    scale: float = 0.5
+    """Hand motion is scaled down by 2 before it reaches the robot (paper Sec. 2.1)."""
+
+
+def yaw_quaternion(theta: float) -> Quaternion:
+    """The rotation by theta about the world vertical."""
+    return Quaternion(0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2))
+
+
+def wrap_turn(angle: float) -> float:
+    """An angle wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+class Teleoperation(TeachConsumer):
+    """Drives the teach arm from the Leap hand, trial by trial, and records the user's grasp."""
+
+    name = "teach.teleop"
+    version = "1"
+    Params = TeleopParams
+    inputs = (topics.TRIAL, topics.LEAP_POSE, topics.LEAP_HAND, topics.LEAP_GESTURE, BASELINE_GRASP, *CAMERA_TOPICS)
+    outputs = {TEACH_COMMAND: RobotCommand, USER_GRASP: GraspPoint}
+
+    def __init__(self, params: TeleopParams | None = None, files: Mapping[str, bytes] | None = None):
+        super().__init__(params, files)
+        self.camera = CameraState()
+        self.leap: Rigid | None = None
+        self.position_filter = CausalLowPass(self.params.order, self.params.cutoff)
+        self.direction_filter = CausalLowPass(self.params.order, self.params.cutoff)
+        self._reset()
+
+    def _reset(self) -> None:
+        self.proposal: GraspPoint | None = None
+        self.origin: tuple[np.ndarray, float] | None = None
+        self.target: tuple[np.ndarray, float] | None = None
+        self.closed = False
+        self.reported = False
+        self.position_filter.reset()
+        self.direction_filter.reset()
+
+    def on_event(self, topic: str, event: Event) -> Iterable[Output]:
+        stamp = event.header.stamp_ns
+        if isinstance(event, TrialStart):
+            self.start_trial(event)
+            self._reset()
+        elif topic in CAMERA_TOPICS:
+            error = self.camera.take(event)
+            return [self.skip(topic, error, stamp)] if error else ()
+        elif isinstance(event, FrameTransform):
+            try:
+                self.leap = Rigid.from_transform(event)
+            except InputError as e:
+                return [self.skip(topic, str(e), stamp)]
+        elif isinstance(event, GraspPoint):
+            if event.trial == self.trial and event.found:
+                self.proposal = event
+        elif isinstance(event, LeapFrame):
+            return self._on_hand(topic, event)
+        elif isinstance(event, LeapGesture) and event.kind == "key_tap":
+            return self._on_tap(topic, event)
+        return ()
+
+    def _unready(self, topic: str, stamp: int) -> list[Output]:
+        reason = ("no Leap pose on " + topics.LEAP_POSE if self.leap is None
+                  else f"no robot proposal on {BASELINE_GRASP} for this trial")
+        if self.reported:
+            return []
+        self.reported = True
+        return [self.skip(topic, f"{reason}, the hand cannot drive the arm", stamp)]
+
+    def _on_hand(self, topic: str, frame: LeapFrame) -> list[Output]:
+        if self.closed:
+            return []
+        if self.leap is None or self.proposal is None:
+            return self._unready(topic, frame.header.stamp_ns)
+        palm = self.position_filter.step(vector(frame.palm_position))
+        direction = self.direction_filter.step(vector(frame.palm_direction))
+        displacement = self.leap.R @ palm / 1000.0
+        pointing = self.leap.R @ direction
+        yaw = math.atan2(pointing[1], pointing[0])
+        if self.origin is None:
+            self.origin = (displacement, yaw)
+        start = vector(self.proposal.position)
+        position = start + self.params.scale * (displacement - self.origin[0])
+        theta = self.proposal.theta + wrap_turn(yaw - self.origin[1])
+        self.target = (position, theta)
+        return [self._command("move_to", frame.header.stamp_ns)]
+
+    def _on_tap(self, topic: str, tap: LeapGesture) -> list[Output]:
+        stamp = tap.header.stamp_ns
+        if self.closed:
+            return [self.skip(topic, "a key tap after the gripper closed is ignored", stamp)]
+        if self.leap is None or self.proposal is None:
+            return self._unready(topic, stamp)
+        missing = self.camera.missing()
+        if missing:
+            return [self.skip(topic, f"{missing}, cannot project the user's grasp", stamp)]
+        if self.target is None:
+            self.target = (vector(self.proposal.position), self.proposal.theta)
+        self.closed = True
+        position, theta = self.target
+        u, v, z = self.camera.image(position)
+        header = self.header(USER_GRASP, stamp, self.camera.world_frame)
+        grasp = self.camera.grasp(header, self.trial, "user", u, v, z, theta)
+        return [self._command("close_gripper", stamp), (USER_GRASP, grasp)]
+
+    def _command(self, kind: Literal["move_to", "close_gripper"], stamp: int) -> Output:
+        assert self.target is not None
+        position, theta = self.target
+        command = RobotCommand(header=self.header(TEACH_COMMAND, stamp, self.camera.world_frame), robot=ROBOT,
+                               kind=kind, trial=self.trial,
+                               target=Pose(as_vector3(position), yaw_quaternion(theta)))
+        return TEACH_COMMAND, command

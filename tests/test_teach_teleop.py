@@ -1,0 +1,31 @@
+"""Teleoperation: the causal filter equals lfilter; the hand drives the gripper from the proposal."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+
+from consumers.teach.lowpass import CausalLowPass
+
+
+def test_frame_by_frame_filter_matches_lfilter() -> None:
+    rng = np.random.default_rng(1)
+    x = np.cumsum(rng.normal(size=(200, 3)), axis=0) + 150.0
+    for order, cutoff in ((1, 0.5), (2, 0.3), (4, 0.1)):
+        f = CausalLowPass(order, cutoff)
+        y = np.array([f.step(sample) for sample in x])
+        b, a = signal.butter(order, cutoff)
+        expected, _ = signal.lfilter(b, a, x, axis=0, zi=signal.lfilter_zi(b, a)[:, None] * x[0])
+        assert np.allclose(y, expected, rtol=0, atol=1e-9)
+
+
+def test_filter_starts_at_rest_and_resets() -> None:
+    f = CausalLowPass(1, 0.5)
+    assert np.allclose(f.step(np.array([200.0, -3.0])), [200.0, -3.0])
+    step = f.step(np.array([210.0, -3.0]))
+    assert 200.0 < step[0] < 210.0
+    f.reset()
+    assert np.allclose(f.step(np.array([5.0, 5.0])), [5.0, 5.0])
+    assert math.isclose(float(f.step(np.array([5.0, 5.0]))[0]), 5.0)
