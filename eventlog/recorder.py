@@ -163,6 +163,10 @@ class Recorder:
         except msgspec.DecodeError as e:
             self._write_invalid(sample, stats, str(e))
             return
+        if not (0 <= header.stamp_ns < 2**64 and header.seq >= 0):
+            self._write_invalid(sample, stats, f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): "
+                                "seq must be >= 0 and stamp_ns in [0, 2^64)")
+            return
         if stats.schema and stats.schema != sample.schema:
             self._write_invalid(sample, stats, f"schema {sample.schema} on a topic recorded as {stats.schema}")
             return
