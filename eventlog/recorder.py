@@ -96,6 +96,7 @@ class Recorder:
         """The latest header stamp written: invalid payloads, having no stamp of their own, get it."""
         self._writer = LogWriter(self.output)
         self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
+        self._writer.flush()  # header and session on disk before any sample: a killed recorder leaves a valid start
         self._progress = session.declare_publisher(PROGRESS_KEY)
         self._thread = threading.Thread(target=self._write_loop, name="eventlog-recorder", daemon=True)
         self._thread.start()
