@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mcap.exceptions import McapError, RecordLengthLimitExceeded
+from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import SeekingReader
 from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema, Statistics
 from mcap.stream_reader import StreamReader, breakup_chunk
@@ -250,7 +250,7 @@ def _file_size(f: io.BufferedReader) -> int:
 
 def _describe(error: BaseException) -> str:
     text = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-    if isinstance(error, (EOFError, RecordLengthLimitExceeded)) or "EOF" in text or "unexpected end" in text.lower():
+    if isinstance(error, (EOFError, EndOfFile, RecordLengthLimitExceeded)) or "EOF" in text or "unexpected end" in text.lower():
         return "the file is cut short (its writer did not finish it)"
     if "crc" in text.lower():
         return f"damaged data: {text}"
