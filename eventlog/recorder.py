@@ -112,17 +112,17 @@ class Recorder:
         """The zenoh callback: copy and enqueue, never block on the disk."""
         received = time.time_ns()
         key = str(sample.key_expr)
-        payload = sample.payload.to_bytes()
+        size = len(sample.payload)
         message_encoding, schema = schema_of(sample.encoding)
         with self._lock:
             stats = self._stats(key)
-            if len(payload) > self._max_payload:
+            if size > self._max_payload:
                 stats.oversized += 1
-            elif self._queued_bytes + len(payload) > self._queue_bytes or self._stopping:
+            elif self._queued_bytes + size > self._queue_bytes or self._stopping:
                 stats.dropped += 1
             else:
-                self._queue.append(_Sample(key, payload, message_encoding, schema, received))
-                self._queued_bytes += len(payload)
+                self._queue.append(_Sample(key, sample.payload.to_bytes(), message_encoding, schema, received))
+                self._queued_bytes += size
                 self._ready.notify()
 
     def _write_loop(self) -> None:
@@ -134,11 +134,12 @@ class Recorder:
                         self._ready.wait(timeout=FLUSH_SECONDS / 4)
                     batch = list(self._queue)
                     self._queue.clear()
-                    self._queued_bytes = 0
                     done = self._stopping and not batch
                 for sample in batch:
                     self._write(sample)
                 if batch:
+                    with self._lock:  # the batch counts against the bound until it is written
+                        self._queued_bytes -= sum(len(s.payload) for s in batch)
                     self._taken += len(batch)
                     self._progress.put(str(self._taken).encode())
                 if time.monotonic() - last_flush >= FLUSH_SECONDS or (batch and not self._queue):
