@@ -71,6 +71,7 @@ class VarModel(Event, kw_only=True):
     """The least-squares map X = Y A fitted on the training trials of a seeded split."""
 
     seed: int
+    test_fraction: float
     train_trials: list[int]
     test_trials: list[int]
     rows: int
@@ -112,16 +113,17 @@ class GraspError(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 
 
 class SourceSummary(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    """One grasp source over the test trials: the paper's averages and its good-result share."""
+    """One grasp source over the test trials: the paper's averages (over the grasps found; None
+    when none was) and its good-result share (over all trials)."""
 
     source: str
     trials: int
     not_found: int
-    mean_error_cm: float
-    std_error_cm: float
-    mean_abs_z_error_mm: float
-    mean_abs_theta_error_rad: float
-    mean_truth_error_cm: float
+    mean_error_cm: float | None
+    std_error_cm: float | None
+    mean_abs_z_error_mm: float | None
+    mean_abs_theta_error_rad: float | None
+    mean_truth_error_cm: float | None
     on_shirt_share: float
     good_share: float
     """Share of trials whose grasp is on the shirt and near the upper centre of the collar."""

@@ -7,16 +7,16 @@ import numpy as np
 import pytest
 
 from consumers import Consumer, ConsumerGraph
-from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, Proposer, Teleoperation,
-                             VarGrasp)
+from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, Proposer, TeachEvaluator,
+                             Teleoperation, VarGrasp)
 from consumers.teach.finddd import FindddParams
 from consumers.teach.lapel import score_map
 from consumers.teach.lapel_model import decode_lapel_model, train_lapel_model
 from consumers.teach.training import LabelParams, training_samples
 from schemas import (CameraCalibration, CollarBox, Event, FrameTransform, GraspPoint, Header, LeapFrame, LeapGesture,
                      Pose, Quaternion, RawImage, ShirtTruth, TrialStart, Vector3, topics)
-from schemas.teach import (BASELINE_GRASP, GRASP_FEATURES, LAPEL_SCORES, TEACH_COMMAND, USER_GRASP, VAR_GRASP,
-                           VAR_MODEL)
+from schemas.teach import (BASELINE_GRASP, GRASP_FEATURES, LAPEL_SCORES, TEACH_COMMAND, TEACH_EVALUATION, USER_GRASP,
+                           VAR_GRASP, VAR_MODEL)
 
 FX, CX, CY, W, H = 580.0, 319.5, 239.5, 640, 480
 CAMERA_HEIGHT = 0.9
@@ -204,12 +204,18 @@ def finished(consumer: Consumer, stream: Events) -> Events:
     return list(consumer.finish())
 
 
-def test_var_predicts_the_test_trials(model: bytes) -> None:
+@pytest.fixture(scope="module")
+def experiment(model: bytes) -> tuple[Events, Events]:
+    """21 synthetic trials through the chain; VAR and evaluation finished by hand, in graph order."""
     events = session(21, seed=11)
-    graph = ConsumerGraph([LapelScorer(files={"model": model}), BaselineGrasp(), GraspFeatureExtractor(),
-                           Teleoperation()])
-    derived = run(graph, events)
+    derived = run(chain(model), events)
     derived += finished(VarGrasp(), events + derived)
+    derived += finished(TeachEvaluator(), events + derived)
+    return events, derived
+
+
+def test_var_predicts_the_test_trials(experiment: tuple[Events, Events]) -> None:
+    _, derived = experiment
     (var_model,) = of(derived, VAR_MODEL)
     predictions = of(derived, VAR_GRASP)
     assert len(var_model.test_trials) == 4 and len(var_model.train_trials) == 17
@@ -221,6 +227,31 @@ def test_var_predicts_the_test_trials(model: bytes) -> None:
             assert math.dist((p.u, p.v), (users[p.trial].u, users[p.trial].v)) < 60
         else:
             assert "outside the collar box" in p.reason
+
+
+def test_evaluation_tables_cover_the_test_split(experiment: tuple[Events, Events]) -> None:
+    _, derived = experiment
+    (evaluation,) = of(derived, TEACH_EVALUATION)
+    (var_model,) = of(derived, VAR_MODEL)
+    assert evaluation.trials == 21 and evaluation.buttons == [2]
+    assert evaluation.test_trials == var_model.test_trials
+    assert sorted({(r.trial, r.source) for r in evaluation.rows}) == sorted(
+        (t, s) for t in var_model.test_trials for s in ("baseline", "var"))
+    summaries = {s.source: s for s in evaluation.summaries}
+    assert summaries["baseline"].trials == 4 and summaries["baseline"].not_found == 0
+    users = {e.trial: e for e in of(derived, USER_GRASP)}
+    baselines = {e.trial: e for e in of(derived, BASELINE_GRASP)}
+    for row in evaluation.rows:
+        if row.source == "baseline":
+            user, base = users[row.trial], baselines[row.trial]
+            d = math.dist((base.position.x, base.position.y, base.position.z),
+                          (user.position.x, user.position.y, user.position.z))
+            assert row.error_cm == pytest.approx(100 * d)
+            assert row.z_error_mm == pytest.approx(1000 * (base.z - user.z))
+            assert row.on_shirt
+    assert evaluation.repeated is not None and evaluation.repeated.splits == 20
+    assert evaluation.skipped == {}
+    assert evaluation.reason == ""
 
 
 def test_predicting_consumers_read_no_truth() -> None:

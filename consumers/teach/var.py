@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import msgspec
 import numpy as np
 
-from schemas import CollarBox, Event, GraspPoint, TrialStart, topics
+from schemas import CollarBox, Event, GraspPoint, Header, TrialStart, topics
 from schemas.teach import GRASP_FEATURES, USER_GRASP, VAR_GRASP, VAR_MODEL, GraspFeatures, VarModel
 
 from ..base import Output
@@ -32,7 +32,7 @@ def _design(y: np.ndarray, intercept: bool) -> np.ndarray:
     return np.hstack([y, np.ones((len(y), 1))]) if intercept else y
 
 
-def split_trials(trials: Sequence[int], test_fraction: float, seed: int) -> tuple[list[int], list[int]]:
+def split_trials(trials: Sequence[int], test_fraction: float, seed: int | Sequence[int]) -> tuple[list[int], list[int]]:
     """A seeded random split of trial numbers into (train, test), each sorted; the test part has
     round(test_fraction * n) trials, at least one."""
     ordered = sorted(trials)
@@ -63,7 +63,7 @@ class VarFit:
 
 
 def fit_split(rows: Mapping[int, np.ndarray], labels: Mapping[int, np.ndarray], test_fraction: float,
-              seed: int, intercept: bool) -> VarFit:
+              seed: int | Sequence[int], intercept: bool) -> VarFit:
     """Split the trials having both a feature row and a user label, fit A on the training part
     and predict (u, v, z, theta) for the test part."""
     trials = sorted(set(rows) & set(labels))
@@ -92,6 +92,18 @@ def user_label(grasp: GraspPoint) -> np.ndarray:
 def in_box(u: float, v: float, box: CollarBox) -> bool:
     """Whether pixel (u, v) lies in the collar box."""
     return box.u0 <= u < box.u1 and box.v0 <= v < box.v1
+
+
+def var_grasp(camera: CameraState, header: Header, trial: int, x: np.ndarray, box: CollarBox | None) -> GraspPoint:
+    """The grasp event of a VAR prediction x = (u, v, z, theta): not found outside the collar box."""
+    u, v, z, theta = (float(c) for c in x)
+    found, reason = True, ""
+    if box is None:
+        found, reason = False, "not found: no collar box was seen in the trial"
+    elif not in_box(u, v, box):
+        found, reason = False, (f"not found: predicted pixel ({u:.1f}, {v:.1f}) lies outside the collar box "
+                                f"u {box.u0}..{box.u1} v {box.v0}..{box.v1}")
+    return camera.grasp(header, trial, "var", u, v, z, theta, found, reason)
 
 
 class VarGrasp(TeachConsumer):
@@ -141,23 +153,14 @@ class VarGrasp(TeachConsumer):
         if missing:
             return out + [self.skip(topics.KINECT_POSE, f"{missing}, cannot place VAR grasps", stamp, -1)]
         fit = fit_split(self.rows, self.labels, self.params.test_fraction, self.params.seed, self.params.intercept)
-        model = VarModel(header=self.header(VAR_MODEL, stamp), seed=self.params.seed, train_trials=fit.train,
+        model = VarModel(header=self.header(VAR_MODEL, stamp), seed=self.params.seed,
+                         test_fraction=self.params.test_fraction, train_trials=fit.train,
                          test_trials=fit.test, rows=fit.a.shape[0], cols=fit.a.shape[1],
                          A=[float(a) for a in fit.a.ravel()], intercept=self.params.intercept,
                          train_rms=[float(r) for r in fit.train_rms])
         out.append((VAR_MODEL, model))
         for t in fit.test:
-            out.append((VAR_GRASP, self._grasp(t, fit.predictions[t], stamp)))
+            header = self.header(VAR_GRASP, stamp, self.camera.world_frame)
+            out.append((VAR_GRASP, var_grasp(self.camera, header, t, fit.predictions[t], self.boxes.get(t))))
         return out
 
-    def _grasp(self, trial: int, x: np.ndarray, stamp: int) -> GraspPoint:
-        u, v, z, theta = (float(c) for c in x)
-        box = self.boxes.get(trial)
-        found, reason = True, ""
-        if box is None:
-            found, reason = False, "no collar box was seen in the trial"
-        elif not in_box(u, v, box):
-            found, reason = False, (f"not found: predicted pixel ({u:.1f}, {v:.1f}) lies outside the collar box "
-                                    f"u {box.u0}..{box.u1} v {box.v0}..{box.v1}")
-        header = self.header(VAR_GRASP, stamp, self.camera.world_frame)
-        return self.camera.grasp(header, trial, "var", u, v, z, theta, found, reason)
