@@ -281,6 +281,10 @@ def print_diff(report: dict) -> None:
 golden_app = typer.Typer(no_args_is_help=True, help="Golden recordings in recordings/: the CI gate.")
 app.add_typer(golden_app, name="golden")
 
+from .train import train_app  # noqa: E402  (train finddd: the teach lapel model)
+
+app.add_typer(train_app, name="train")
+
 GoldenNames = Annotated[Optional[list[str]], typer.Argument(help="Golden names (default: all).")]
 
 
