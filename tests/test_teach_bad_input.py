@@ -1,0 +1,108 @@
+"""Bad input never raises: each unusable trial gets a skip report naming trial and topic."""
+
+from __future__ import annotations
+
+import msgspec
+import numpy as np
+import pytest
+
+from consumers import ConsumerGraph
+from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation,
+                             VarGrasp)
+from consumers.teach.lapel_model import decode_lapel_model
+from schemas import RawImage, topics
+from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
+from tests.test_teach_chain import Events, finished, model, of, run, session, setup_events, trial_events  # noqa: F401
+
+
+def skips(derived: Events, consumer: str) -> list[TeachSkip]:
+    return [e for e in of(derived, skipped_topic(consumer)) if isinstance(e, TeachSkip)]
+
+
+def graph(model_bytes: bytes) -> ConsumerGraph:
+    return ConsumerGraph([LapelScorer(files={"model": model_bytes}), BaselineGrasp(), GraspFeatureExtractor(),
+                          Teleoperation()])
+
+
+def three_trials(middle: Events) -> Events:
+    rng = np.random.default_rng(21)
+    return (setup_events() + trial_events(0, rng, 10_000_000_000) + middle
+            + trial_events(2, rng, 30_000_000_000))
+
+
+def middle_trial(**kwargs: object) -> Events:
+    return trial_events(1, np.random.default_rng(22), 20_000_000_000, **kwargs)  # type: ignore[arg-type]
+
+
+def assert_other_trials_go_through(derived: Events) -> None:
+    assert sorted(e.trial for e in of(derived, BASELINE_GRASP)) == [0, 2]
+
+
+def test_a_trial_without_depth_is_reported_and_the_others_go_through(model: bytes) -> None:
+    derived = run(graph(model), three_trials(middle_trial(depth=False)))
+    assert_other_trials_go_through(derived)
+    (skip,) = skips(derived, "teach.lapel")
+    assert skip.trial == 1 and skip.topic == topics.KINECT_DEPTH and "no depth image" in skip.reason
+    assert skip.reason.startswith("trial 1, eventlog/kinect/depth:")
+    (teleop,) = skips(derived, "teach.teleop")
+    assert teleop.trial == 1 and "no robot proposal" in teleop.reason
+
+
+def test_a_collar_box_outside_the_image_is_reported(model: bytes) -> None:
+    derived = run(graph(model), three_trials(middle_trial(box_shift=2000)))
+    assert_other_trials_go_through(derived)
+    (skip,) = skips(derived, "teach.lapel")
+    assert skip.trial == 1 and skip.topic == topics.COLLAR_BOX and "outside the 640x480 image" in skip.reason
+
+
+def test_all_hole_frames_are_reported(model: bytes) -> None:
+    middle = [(t, msgspec.structs.replace(e, data=bytes(len(e.data))) if isinstance(e, RawImage) else e)
+              for t, e in middle_trial()]
+    derived = run(graph(model), three_trials(middle))
+    assert_other_trials_go_through(derived)
+    reports = skips(derived, "teach.lapel")
+    assert [r.trial for r in reports] == [1, 1, 1, 1]
+    assert sum("all holes" in r.reason for r in reports) == 3
+    assert "every depth frame was unusable" in reports[-1].reason
+
+
+def test_a_depth_image_of_the_wrong_encoding_is_reported(model: bytes) -> None:
+    middle = [(t, msgspec.structs.replace(e, encoding="32FC1") if isinstance(e, RawImage) else e)
+              for t, e in middle_trial()]
+    derived = run(graph(model), three_trials(middle))
+    assert_other_trials_go_through(derived)
+    assert sum("encoding is '32FC1'" in r.reason for r in skips(derived, "teach.lapel")) == 3
+
+
+@pytest.mark.parametrize("bad, why", [
+    (b"", "empty"),
+    (b"{not json", "not a lapel model file"),
+    (b'{"kind": "something else"}', "not a lapel model file"),
+])
+def test_a_missing_or_foreign_model_file_is_reported_per_trial(bad: bytes, why: str) -> None:
+    derived = run(graph(bad), session(2, seed=5))
+    reports = skips(derived, "teach.lapel")
+    assert [r.trial for r in reports] == [0, 1]
+    assert all(r.topic == "files/model" and why in r.reason for r in reports)
+    assert not of(derived, LAPEL_SCORES)
+
+
+def test_a_model_of_another_descriptor_size_is_reported(model: bytes) -> None:
+    m = decode_lapel_model(model)
+    bad = msgspec.json.encode(msgspec.structs.replace(m, weights=m.weights[:-3]))
+    derived = run(graph(bad), session(1, seed=6))
+    (skip,) = skips(derived, "teach.lapel")
+    assert f"has {len(m.weights) - 3} weights" in skip.reason
+
+
+def test_too_few_trials_for_the_split_are_reported_and_counted(model: bytes) -> None:
+    events = three_trials(middle_trial(depth=False))
+    derived = run(graph(model), events)
+    derived += finished(VarGrasp(), events + derived)
+    (skip,) = skips(derived, "teach.var")
+    assert "only 2 trials have both features and a user grasp; the split needs at least 20" in skip.reason
+    derived += finished(TeachEvaluator(), events + derived)
+    (evaluation,) = of(derived, TEACH_EVALUATION)
+    assert evaluation.skipped == {"teach.lapel": 1, "teach.teleop": 1, "teach.var": 1}
+    assert "no VAR model" in evaluation.reason
+    assert [s.source for s in evaluation.summaries] == ["baseline"] and evaluation.summaries[0].trials == 2
