@@ -1,0 +1,144 @@
+"""The teach session: per trial a new shirt, Kinect depth, collar box, truth, then the user's Leap correction.
+
+Per trial, in stamp order: ``TrialStart``; Kinect calibration and pose and the Leap pose (repeated
+every trial so each trial stands alone); ``frames_per_trial`` depth frames at 30 Hz (one render,
+fresh noise each); the collar box; ``ShirtTruth``. Then ``propose`` gets the trial's events so far
+(without ground truth, which no predicting consumer may read) and returns the robot's proposed
+grasp; the robot moves there; the user's hand frames follow at ~110 Hz until the key tap that
+closes the gripper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+
+import numpy as np
+import pybullet as pb
+
+from schemas import Event, GraspPoint, ShirtTruth, TrialStart, topics
+
+from . import kinect, leap
+from .clock import Stamper, ns
+from .collar_detector import collar_box, detect_collar, true_collar_box
+from .frames import pose, vector3, yaw_matrix
+from .scenes.objects import TABLE_HEIGHT, build_table
+from .scenes.shirt import ShirtParams, ShirtSurface, build_shirt, good_grasp, sample_shirt, shirt_surface
+from .seeds import rng_for
+from .teach_user import Correction, UserTraits, plan_correction, sample_user
+
+Output = tuple[str, Event]
+Proposer = Callable[[Sequence[Output]], GraspPoint]
+
+TABLE_SIZE = (1.4, 1.0)
+"""The teach table top, m: wider than the Kinect's view of it."""
+DEPTH_START = 0.1
+"""First depth frame after the trial start, s."""
+DETECTOR_LATENCY = 0.2
+"""Collar detection after the last depth frame, s."""
+ROBOT_MOVE = 2.0
+"""Time for the arm to reach the proposed grasp before the user takes over, s."""
+TRIAL_GAP = 1.5
+"""Between the end of a trial and the next TrialStart (the shirt is laid out again), s."""
+
+_SCENE, _NOISE, _DETECTOR, _USER = range(4)
+_USER_KEY = 1_000_000
+
+
+def teach_session(
+    seed: int, trials: int, buttons: int, propose: Proposer, frames_per_trial: int = 3,
+) -> Iterator[Output]:
+    """The events of a teach session with ``trials`` trials of a shirt with ``buttons`` (1 or 2) closed."""
+    if trials < 1 or buttons not in (1, 2) or frames_per_trial < 1:
+        raise ValueError(f"a teach session needs trials >= 1, buttons 1 or 2 and frames_per_trial >= 1, "
+                         f"not {trials}, {buttons}, {frames_per_trial}")
+    client = pb.connect(pb.DIRECT)
+    try:
+        stamper = Stamper()
+        user = sample_user(rng_for(seed, _USER_KEY))
+        start = 0.0
+        for trial in range(trials):
+            start = yield from _trial(client, stamper, seed, trial, buttons, frames_per_trial, user, propose, start)
+            start += TRIAL_GAP
+    finally:
+        pb.disconnect(client)
+
+
+def _trial(
+    client: int, stamper: Stamper, seed: int, trial: int, buttons: int, frames: int, user: UserTraits,
+    propose: Proposer, start: float,
+) -> Iterator[Output]:
+    """One trial's events; returns the time its last event was stamped."""
+    params = sample_shirt(rng_for(seed, trial, _SCENE), buttons)
+    surface = shirt_surface(params)
+    pb.resetSimulation(physicsClientId=client)
+    build_table(client, (0.0, 0.0), TABLE_SIZE)
+    build_shirt(client, params, surface)
+    scene = kinect.analyse(kinect.render_depth(client))
+
+    sensing = list(_sensing(stamper, trial, buttons, frames, params, surface, scene, seed, start))
+    yield from sensing
+    proposal = propose([(t, e) for t, e in sensing if not topics.is_truth(t)])
+    if not isinstance(proposal, GraspPoint):
+        raise ValueError(f"propose returned {type(proposal).__name__} for trial {trial}, not a GraspPoint")
+    truth = next(e for t, e in sensing if isinstance(e, ShirtTruth))
+    p = proposal.position
+    take_over = sensing[-1][1].header.stamp_ns / 1e9 + ROBOT_MOVE
+    good = truth.grasp_position
+    correction = plan_correction(rng_for(seed, trial, _USER), user, take_over, np.array([p.x, p.y, p.z]),
+                                 proposal.theta, np.array([good.x, good.y, good.z]), truth.grasp_theta)
+    return (yield from _hand(stamper, correction, rng_for(seed, trial, _NOISE, 1)))
+
+
+def _sensing(
+    stamper: Stamper, trial: int, buttons: int, frames: int, params: ShirtParams, surface: ShirtSurface,
+    scene: kinect.DepthScene, seed: int, start: float,
+) -> Iterator[Output]:
+    """TrialStart, calibration and poses, depth frames, collar box and the shirt's truth."""
+    t0 = ns(start)
+    yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="teach", buttons=buttons)
+    yield topics.KINECT_CALIBRATION, kinect.calibration(stamper.header(topics.KINECT_CALIBRATION, t0, kinect.FRAME_ID))
+    yield topics.KINECT_POSE, kinect.camera_pose(stamper.header(topics.KINECT_POSE, t0, "world"))
+    yield topics.LEAP_POSE, leap.leap_pose(stamper.header(topics.LEAP_POSE, t0, "world"))
+    noise = rng_for(seed, trial, _NOISE, 0)
+    stamp = t0
+    for k in range(frames):
+        stamp = ns(start + DEPTH_START + k / kinect.RATE_HZ)
+        image = kinect.depth_image(stamper.header(topics.KINECT_DEPTH, stamp, kinect.FRAME_ID),
+                                   kinect.noisy_depth_mm(scene, noise))
+        yield topics.KINECT_DEPTH, image
+    box_truth = true_collar_box(params, surface)
+    box, confidence, _ = detect_collar(rng_for(seed, trial, _DETECTOR), box_truth)
+    stamp += ns(DETECTOR_LATENCY)
+    yield topics.COLLAR_BOX, collar_box(stamper.header(topics.COLLAR_BOX, stamp, kinect.FRAME_ID), box, confidence)
+    yield topics.TRUTH_SHIRT, _truth(stamper, stamp, trial, params, surface, box_truth)
+
+
+def _truth(stamper: Stamper, stamp: int, trial: int, params: ShirtParams, surface: ShirtSurface,
+           box: tuple[int, int, int, int]) -> ShirtTruth:
+    position, theta = good_grasp(params, surface)
+    u, v, z = kinect.project(position)
+    return ShirtTruth(
+        header=stamper.header(topics.TRUTH_SHIRT, stamp, "world"), trial=trial,
+        pose=pose((params.x, params.y, TABLE_HEIGHT), yaw_matrix(params.yaw)), scale=params.scale,
+        buttons=params.buttons, collar_u0=box[0], collar_v0=box[1], collar_u1=box[2], collar_v1=box[3],
+        grasp_u=float(u), grasp_v=float(v), grasp_z=float(z), grasp_theta=theta,
+        grasp_position=vector3(position),
+    )
+
+
+def _hand(stamper: Stamper, correction: Correction, rng: np.random.Generator) -> Iterator[Output]:
+    """The Leap frames of the user's correction and the key tap; returns the last stamp, s."""
+    motion = correction.motion
+    palm, direction, normal, tips = leap.measure(motion, rng)
+    grab = np.clip(rng.normal(0.05, 0.02, len(motion.times)), 0.0, 1.0)
+    pinch = np.clip(rng.normal(0.1, 0.03, len(motion.times)), 0.0, 1.0)
+    tapped = False
+    for i, t in enumerate(motion.times):
+        stamp = ns(float(t))
+        frame = leap.leap_frame(stamper.header(topics.LEAP_HAND, stamp, leap.FRAME_ID), palm[i], direction[i],
+                                normal[i], tips[i], float(grab[i]), float(pinch[i]))
+        yield topics.LEAP_HAND, frame
+        if not tapped and t >= correction.tap_time:
+            tapped = True
+            yield topics.LEAP_GESTURE, leap.key_tap(stamper.header(topics.LEAP_GESTURE, stamp, leap.FRAME_ID), tips[i, leap.INDEX])
+    return float(motion.times[-1])
