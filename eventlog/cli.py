@@ -256,6 +256,22 @@ def diff(
     raise typer.Exit(0 if report["same"] else 1)
 
 
+@app.command()
+def view(
+    files: Annotated[list[Path], typer.Argument(help="Recordings and results files to show together.")],
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="The .rrd to write (default: beside "
+                                                   "the first file).")] = None,
+    spawn: Annotated[bool, typer.Option("--spawn", help="Open the rerun viewer on the written file.")] = False,
+    topics: Annotated[Optional[list[str]], typer.Option("--topics", help="Only these topics (names or shell "
+                                                        "patterns, repeatable).")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
+) -> None:
+    """Turn recordings and results into one rerun recording on the simulated-time timeline."""
+    from .view.command import view as view_files
+
+    view_files(files, output, topics, spawn=spawn, force=force)
+
+
 def print_diff(report: dict) -> None:
     """The readable diff table, then the first difference and the field statistics of each changed topic."""
     table = Table()

@@ -1,0 +1,93 @@
+"""The rerun recording being built: its timelines, the rows sent per entity, and per-family state.
+
+Entity layout (the blueprint and the tests rely on it):
+
+- ``world``: the 3D scene, z up, metres. Sensors hang under their pose: ``world/kinect``,
+  ``world/leap``, ``world/laser``; robots under ``world/robots/<robot>``; ground truth under
+  ``world/truth``.
+- ``world/kinect/image``: the Kinect's pinhole and everything drawn in its pixels (depth, collar box,
+  score map, maxima, grasps), with the pixel-space ground truth under ``world/kinect/image/truth``.
+- ``plots``: time series; ``log``: text logs (one per topic shown as text); ``reports``: documents.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any, TypeVar
+
+import numpy as np
+import rerun as rr
+
+from .columns import SIM_TIME, TRIAL, Columns
+
+WORLD = "world"
+IMAGE = "world/kinect/image"
+TRUTH = "world/truth"
+PLOTS = "plots"
+LOG = "log"
+REPORTS = "reports"
+
+T = TypeVar("T")
+
+
+class Scene:
+    """A recording stream with the current simulated time and trial, and what was sent so far."""
+
+    def __init__(self, rec: rr.RecordingStream):
+        self.rec = rec
+        self.stamp_ns = 0
+        self.trial: int | None = None
+        """The trial of the event being shown (None before the first trial)."""
+        self.current_trial: int | None = None
+        """The trial the latest ``TrialStart`` opened."""
+        self.columns = Columns()
+        self.logged: Counter[str] = Counter()
+        """Timed rows sent per entity with ``log`` (clears included, static rows not)."""
+        self._states: dict[type, Any] = {}
+        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+    def at(self, stamp_ns: int, trial: int | None) -> None:
+        """Put the timelines at this stamp and trial for what is logged next."""
+        self.stamp_ns, self.trial = stamp_ns, trial
+        self.rec.set_time(SIM_TIME, duration=np.timedelta64(stamp_ns, "ns"))
+        if trial is None:
+            self.rec.disable_timeline(TRIAL)
+        else:
+            self.rec.set_time(TRIAL, sequence=trial)
+
+    def log(self, entity: str, *archetypes: Any, static: bool = False) -> None:
+        """Log archetypes on an entity at the current time (or statically)."""
+        self.rec.log(entity, *archetypes, static=static)
+        if not static:
+            self.logged[entity] += 1
+
+    def scalars(self, entity: str, values: list[float]) -> None:
+        """A time-series row at the current time, sent in a batch at the end."""
+        self.columns.scalars(entity, self.stamp_ns, self.trial, values)
+
+    def points(self, entity: str, positions: np.ndarray) -> None:
+        """A row of 3D points at the current time, sent in a batch at the end."""
+        self.columns.points(entity, self.stamp_ns, self.trial, positions)
+
+    def state(self, kind: type[T]) -> T:
+        """The one state object of a family of handlers, made on first use."""
+        found = self._states.get(kind)
+        if found is None:
+            found = self._states[kind] = kind()
+        return found
+
+    def finish(self) -> dict[str, int]:
+        """Let family states draw what they held back, send the batched rows; the rows sent per entity."""
+        for state in list(self._states.values()):
+            if hasattr(state, "finish"):
+                state.finish(self)
+        rows = Counter(self.logged)
+        rows.update(self.columns.rows())
+        self.columns.send(self.rec)
+        return dict(rows)
+
+
+def entity_path(*parts: str) -> str:
+    """An entity path from parts that may contain slashes (topics) or characters rerun escapes."""
+    pieces = [p for part in parts for p in part.split("/") if p]
+    return "/".join(rr.escape_entity_path_part(p) for p in pieces)

@@ -1,0 +1,39 @@
+"""Ground truth, each in its own subtree: ``world/truth`` in the scene, ``world/kinect/image/truth`` in pixels."""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+from schemas import ObjectTruth, ShirtTruth
+
+from ..log_reader import LogMessage
+from .frames import AXIS_LENGTH, pose_transform
+from .registry import shows
+from .scene import IMAGE, TRUTH, Scene, entity_path
+from .teach import SOURCE_COLORS, draw_grasp
+
+IMAGE_TRUTH = f"{IMAGE}/truth"
+TRUTH_COLOR = SOURCE_COLORS["truth"]
+
+
+@shows(ShirtTruth.__schema__)
+def shirt_truth(scene: Scene, message: LogMessage, event: ShirtTruth) -> None:
+    """The shirt's pose, its true collar box and its good grasp."""
+    scene.log(f"{TRUTH}/shirt", pose_transform(event.pose), rr.TransformAxes3D(AXIS_LENGTH))
+    scene.log(f"{IMAGE_TRUTH}/collar_box", rr.Boxes2D(
+        array=[event.collar_u0, event.collar_v0, event.collar_u1 - event.collar_u0, event.collar_v1 - event.collar_v0],
+        array_format=rr.Box2DFormat.XYWH, colors=TRUTH_COLOR, labels=["true collar"]))
+    p = event.grasp_position
+    draw_grasp(scene, f"{TRUTH}/grasp", f"{IMAGE_TRUTH}/grasp", TRUTH_COLOR, event.grasp_u, event.grasp_v,
+               np.array([p.x, p.y, p.z]), event.grasp_theta, f"true grasp {np.degrees(event.grasp_theta):.0f}°")
+
+
+@shows(ObjectTruth.__schema__)
+def object_truth(scene: Scene, message: LogMessage, event: ObjectTruth) -> None:
+    """The laser trial's target object: its frame (bottom centre, z up) and bounding box."""
+    s = event.size
+    entity = entity_path(TRUTH, "objects", event.object_id)
+    scene.log(entity, pose_transform(event.pose), rr.TransformAxes3D(AXIS_LENGTH / 2))
+    scene.log(f"{entity}/box", rr.Boxes3D(centers=[[0.0, 0.0, s.z / 2]], half_sizes=[[s.x / 2, s.y / 2, s.z / 2]],
+                                          colors=TRUTH_COLOR, labels=[f"{event.object_id}: {event.name}"]))
