@@ -239,6 +239,12 @@ def build_table(
     return build_compound(client_id, parts, 0.0, (centre[0], centre[1], height), (0.0, 0.0, 0.0, 1.0))
 
 
+def build_floor(client_id: int, half_size: float = 5.0) -> int:
+    """Create the static floor, its surface at z = 0; returns its id."""
+    return build_compound(client_id, [box((half_size, half_size, 0.01), (0.0, 0.0, -0.01), (0.5, 0.5, 0.5, 1.0))],
+                          0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+
+
 @dataclass(frozen=True)
 class SceneBodies:
     """Body ids of one laser trial's world."""

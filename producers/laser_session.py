@@ -1,0 +1,89 @@
+"""The laser one-drag session: each object dragged first by an ideal user, then by simulated users.
+
+Per object (placed once at random on the table, its front turned to the laser), one trial per
+user: ``TrialStart`` (object, drag mode), the pan-tilt unit's pose on ``topics.LASER_POSE``,
+``ObjectTruth``, then the ~100 Hz laser readings with the button press and release of the drag in
+between, all on one simulated clock.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+import pybullet as pb
+
+from schemas import Event, LaserButton, LaserSample, ObjectTruth, TrialStart, topics
+
+from . import laser
+from .clock import Stamper, ns
+from .frames import frame_transform, pose, vector3, yaw_matrix
+from .laser_user import IDEAL, DragUser, plan_drag, sample_drag_user
+from .scenes.laser_layout import PTU_POSITION, TABLE_CENTRE, TABLE_SIZE, place_object, ptu_yaw
+from .scenes.objects import OBJECTS, build_floor, build_scene, object_spec, resting_position
+from .seeds import rng_for
+
+Output = tuple[str, Event]
+
+TRIAL_GAP = 2.0
+"""Between one user's release and the next trial, s."""
+_PLACE, _USER, _DRAG, _SENSOR = range(4)
+
+
+def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int = 0) -> Iterator[Output]:
+    """The events of a laser session: for each object, the ideal user then ``users`` simulated users."""
+    unknown = [o for o in objects if o not in OBJECTS]
+    if unknown or not objects or users < 0:
+        raise ValueError(f"a laser session needs objects from {''.join(OBJECTS)} and users >= 0, "
+                         f"not {''.join(objects)!r} and {users}")
+    drag_users = [IDEAL] + [sample_drag_user(rng_for(seed, _USER, k)) for k in range(users)]
+    client = pb.connect(pb.DIRECT)
+    try:
+        stamper = Stamper()
+        rotation = yaw_matrix(ptu_yaw())
+        origin = np.asarray(PTU_POSITION, dtype=float)
+        start, trial = 0.0, 0
+        for index, object_id in enumerate(objects):
+            x, y, yaw = place_object(rng_for(seed, _PLACE, index), object_id)
+            pb.resetSimulation(physicsClientId=client)
+            build_floor(client)
+            build_scene(client, object_id, x, y, yaw, TABLE_CENTRE, TABLE_SIZE)
+            position = np.array(resting_position(object_id, x, y))
+            for k, user in enumerate(drag_users):
+                start = yield from _trial(client, stamper, seed, trial, object_id, position, yaw, user, k,
+                                          origin, rotation, start)
+                start += TRIAL_GAP
+                trial += 1
+    finally:
+        pb.disconnect(client)
+
+
+def _trial(
+    client: int, stamper: Stamper, seed: int, trial: int, object_id: str, position: np.ndarray, yaw: float,
+    user: DragUser, user_index: int, origin: np.ndarray, rotation: np.ndarray, start: float,
+) -> Iterator[Output]:
+    """One user's drag over one object; returns the time of its last reading, s."""
+    spec = object_spec(object_id)
+    t0 = ns(start)
+    yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="laser",
+                                   object_id=object_id, drag_mode=spec.drag_mode)
+    yield topics.LASER_POSE, frame_transform(stamper.header(topics.LASER_POSE, t0, "world"), "world", laser.FRAME_ID,
+                                             origin, rotation)
+    yield topics.TRUTH_OBJECT, ObjectTruth(header=stamper.header(topics.TRUTH_OBJECT, t0, "world"), trial=trial,
+                                           object_id=object_id, name=spec.name, pose=pose(position, yaw_matrix(yaw)),
+                                           size=vector3(spec.size))
+    plan = plan_drag(rng_for(seed, _DRAG, trial, user_index), user, spec, position, yaw, origin, rotation,
+                     start + 0.2)
+    readings = laser.read(client, origin, rotation, plan.pan, plan.tilt, rng_for(seed, _SENSOR, trial))
+    for i, t in enumerate(plan.times):
+        stamp = ns(float(t))
+        if i == plan.press_index:
+            yield topics.LASER_BUTTON, LaserButton(header=stamper.header(topics.LASER_BUTTON, stamp, laser.FRAME_ID),
+                                                   pressed=True, mode=spec.drag_mode)
+        yield topics.LASER_SAMPLE, LaserSample(header=stamper.header(topics.LASER_SAMPLE, stamp, laser.FRAME_ID),
+                                               pan_rad=float(plan.pan[i]), tilt_rad=float(plan.tilt[i]),
+                                               range_m=float(readings.range_m[i]))
+        if i == plan.release_index:
+            yield topics.LASER_BUTTON, LaserButton(header=stamper.header(topics.LASER_BUTTON, stamp, laser.FRAME_ID),
+                                                   pressed=False, mode=spec.drag_mode)
+    return float(plan.times[-1])

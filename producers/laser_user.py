@@ -1,0 +1,97 @@
+"""The simulated user of the laser one-drag experiment: aims, presses, drags, releases.
+
+The user steers the pan-tilt laser with a PC mouse (Shintani et al. 2021, Sec. 2.2, 3.3): brings
+the spot to the start point S of the object's drag path (``ObjectSpec.drag_path``, the strategy of
+the paper's Fig. 12 and Sec. 4.2), presses the button of the drag mode, drags the spot through the
+path to its end point E at an even pace (minimum-jerk progress along the path, Flash & Hogan 1985)
+and releases. An ideal user hits the path exactly; a simulated user's spot wanders off it
+(slow drift, a few mm) and trembles with the hand (8-12 Hz).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from .hand import min_jerk, tremor
+from .laser import RATE_HZ, sample_times
+from .laser_geometry import pan_tilt_towards
+from .scenes.objects import ObjectSpec, object_to_world
+
+DRAG_SPEED = 0.04
+"""Spot speed along the path, m/s, of the ideal user."""
+MIN_DRAG_TIME = 1.5
+APPROACH_TIME = 1.0
+"""Bringing the spot from its rest to S, s."""
+SETTLE_TIME = 0.3
+"""Still on S before pressing, and on E before and after releasing, s."""
+
+
+@dataclass(frozen=True)
+class DragUser:
+    """How one user drags: ideal (no jitter) or with their own pace and unsteadiness."""
+
+    ideal: bool
+    speed: float = 1.0
+    """Pace factor."""
+    drift_rad: float = 0.0
+    """RMS of the slow wander of the spot, rad."""
+    tremor_rad: float = 0.0
+    """RMS of the hand's 8-12 Hz tremor in the spot, rad."""
+
+
+IDEAL = DragUser(ideal=True)
+
+
+def sample_drag_user(rng: np.random.Generator) -> DragUser:
+    """A user with jitter: about 1.5-3 mm of drift and 0.3 mm of tremor at 1.3 m."""
+    return DragUser(ideal=False, speed=float(rng.uniform(0.7, 1.4)), drift_rad=float(rng.uniform(0.0012, 0.0025)),
+                    tremor_rad=float(rng.uniform(0.00015, 0.0003)))
+
+
+@dataclass(frozen=True)
+class DragPlan:
+    """The commanded beam angles over one trial and when the button goes down and up."""
+
+    times: np.ndarray
+    pan: np.ndarray
+    tilt: np.ndarray
+    press_index: int
+    release_index: int
+
+
+def _along(points: np.ndarray, progress: np.ndarray) -> np.ndarray:
+    """Points at ``progress`` (0..1 of the arc length) along a polyline."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = progress * cum[-1]
+    return np.stack([np.interp(s, cum, points[:, k]) for k in range(3)], axis=1)
+
+
+def plan_drag(
+    rng: np.random.Generator, user: DragUser, spec: ObjectSpec, position: np.ndarray, yaw: float,
+    ptu_origin: np.ndarray, ptu_rotation: np.ndarray, start: float,
+) -> DragPlan:
+    """The beam over a trial: approach S, settle, press, drag S..E, settle, release, settle."""
+    path = object_to_world(spec.drag_path, position, yaw)
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    drag = max(MIN_DRAG_TIME, length / (DRAG_SPEED * user.speed))
+    rest = path[0] + np.array([0.0, 0.0, -0.5 * spec.size[2]]) - 0.12 * (path[0] - ptu_origin) / np.linalg.norm(path[0] - ptu_origin)
+    total = APPROACH_TIME + SETTLE_TIME + drag + 2 * SETTLE_TIME
+    times = sample_times(start, total)
+    local = times - start
+    drag_t = local - APPROACH_TIME - SETTLE_TIME
+    approach = min_jerk(local / APPROACH_TIME)[:, None]
+    aim = np.where((drag_t < 0)[:, None], rest + approach * (path[0] - rest), _along(path, min_jerk(drag_t / drag)))
+    pan, tilt = pan_tilt_towards((aim - ptu_origin) @ ptu_rotation)
+    if not user.ideal:
+        sigma = 0.15 * RATE_HZ
+        drift = gaussian_filter1d(rng.standard_normal((2, len(times))), sigma, axis=1)
+        drift *= user.drift_rad / np.maximum(drift.std(axis=1, keepdims=True), 1e-12)
+        shake = tremor(rng, local, user.tremor_rad, axes=2).T
+        pan, tilt = pan + drift[0] + shake[0], tilt + drift[1] + shake[1]
+    press = int(np.searchsorted(local, APPROACH_TIME + SETTLE_TIME))
+    release = int(np.searchsorted(local, APPROACH_TIME + SETTLE_TIME + drag + SETTLE_TIME))
+    return DragPlan(times=times, pan=pan, tilt=tilt, press_index=press, release_index=min(release, len(times) - 1))
