@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import IO
 
 import msgspec
+from mcap.records import Channel, Schema
 from mcap.writer import CompressionType, IndexType, Writer
 
 from schemas import Event, json_schema, lookup
@@ -17,6 +18,7 @@ from schemas import Event, json_schema, lookup
 from . import __version__
 from .codec import encode
 from .errors import EventlogError
+from .log_size import SizeBudget, SizeLimitReached
 
 PROFILE = "eventlog"
 LIBRARY = f"eventlog {__version__}"
@@ -29,12 +31,19 @@ SESSION_METADATA = "session"
 class LogWriter:
     """An MCAP file being written: one channel per topic, one schema per event type.
 
-    Every option that changes the bytes is fixed, so the same events give the same file.
+    Every option that changes the bytes is fixed, so the same events give the same file. With a
+    ``size_limit``, a message that would leave too little room to close the file within it (keeping
+    ``reserve`` bytes for the caller's last records) raises ``SizeLimitReached`` instead.
     """
 
     def __init__(self, output: str | Path | IO[bytes], *, chunk_bytes: int = CHUNK_BYTES,
-                 compression: str = "zstd"):
+                 compression: str = "zstd", size_limit: int | None = None):
         self._file: IO[bytes] | None = open(output, "wb") if isinstance(output, (str, Path)) else None
+        self._stream: IO[bytes] = self._file or output  # type: ignore[assignment]
+        self.size_limit = size_limit
+        self.reserve = 0
+        self._budget = SizeBudget(chunk_bytes)
+        self._flushed_at = 0
         self._writer = Writer(
             self._file or output,
             chunk_size=chunk_bytes,
@@ -73,7 +82,10 @@ class LogWriter:
         if schema_id is None and (schema or schema_data):
             schema_id = self._writer.register_schema(schema, schema_encoding, schema_data)
             self._schemas[key] = schema_id
+            self._budget.registered(Schema(id=schema_id, name=schema, encoding=schema_encoding, data=schema_data))
         channel_id = self._writer.register_channel(topic, message_encoding, schema_id or 0, dict(metadata or {}))
+        self._budget.registered(Channel(id=channel_id, topic=topic, message_encoding=message_encoding,
+                                        metadata=dict(metadata or {}), schema_id=schema_id or 0))
         self._channels[topic] = (channel_id, schema)
         return channel_id
 
@@ -90,27 +102,50 @@ class LogWriter:
         elif abs(log_time - self._chunk_start_ns) >= CHUNK_SPAN_NS:
             self.flush()
             self._chunk_start_ns = log_time
+        if self.size_limit is not None and self.size_bound(len(data)) > self.size_limit:
+            raise SizeLimitReached(self.size_limit)
         self._writer.add_message(channel_id, log_time, data, publish_time, sequence & 0xFFFFFFFF)
+        self._budget.message(len(data))
         self.message_count += 1
+
+    def size_bound(self, payload_bytes: int = 0) -> int:
+        """The most bytes the file can take once closed after one more message of ``payload_bytes``."""
+        return self._stream.tell() + self.reserve + self._budget.to_close(payload_bytes)
 
     def flush(self) -> None:
         """Close the chunk in progress and push everything written so far to the file."""
         self._writer.flush()
         self._chunk_start_ns = None
+        self._budget.chunk_closed()
+        self._flushed_at = self._stream.tell()
 
     def metadata(self, name: str, values: Mapping[str, str]) -> None:
         """Add a metadata record (string keys and values)."""
         self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
+        self._budget.metadata(name)
 
     def attachment(self, name: str, data: bytes, media_type: str, log_time: int = 0) -> None:
         """Add an attachment record."""
         self._writer.add_attachment(log_time, log_time, name, media_type, data)
+        self._budget.attachment(name, media_type)
 
     def close(self) -> None:
         """Write the summary and footer and close the file."""
         self._writer.finish()
         if self._file is not None:
             self._file.close()
+
+    def abandon(self) -> int:
+        """After a failed write: close the file and cut it back to the end of its last flush, where it
+        stops at a record boundary (``eventlog recover`` gives it a summary). Returns the bytes kept."""
+        if self._file is None:
+            return self._flushed_at
+        try:
+            self._file.close()
+        except OSError:
+            pass  # the buffered rest failed again; the cut below drops it
+        os.truncate(self._file.name, self._flushed_at)
+        return self._flushed_at
 
     def __enter__(self) -> LogWriter:
         return self

@@ -11,8 +11,8 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import msgspec
@@ -23,6 +23,7 @@ from schemas import Header, InvalidMessage, lookup, topics
 from .bus import KEY_ROOT, schema_of
 from .codec import decode, encode
 from .errors import EventlogError
+from .log_size import SizeLimitReached, file_size_limit, metadata_size
 from .log_writer import LogWriter, session_metadata
 
 QUEUE_BYTES = 256 * 1024 * 1024
@@ -71,6 +72,9 @@ class _HeaderOnly(msgspec.Struct):
 
 
 _header_decoder = msgspec.json.Decoder(_HeaderOnly)
+_STATS_BOUND = len(msgspec.json.encode({f.name: -2**63 for f in fields(TopicStats)})) + 256
+"""The most bytes one topic's stats take in the ``recording`` metadata (every number at 20 digits, a schema name)."""
+RESERVE_SLACK = 4096
 
 
 class Recorder:
@@ -78,7 +82,10 @@ class Recorder:
 
     def __init__(self, session: zenoh.Session, output: str | Path, keyexprs: Sequence[str] = (KEY_ROOT,), *,
                  scenario: str = "", seed: int | None = None, extra: dict[str, object] | None = None,
-                 queue_bytes: int = QUEUE_BYTES, max_payload: int = MAX_PAYLOAD):
+                 queue_bytes: int = QUEUE_BYTES, max_payload: int = MAX_PAYLOAD,
+                 on_stop: Callable[[], None] | None = None):
+        """``on_stop`` is called from the writer thread when the recorder stops by itself: the file size limit
+        (RLIMIT_FSIZE) is reached or a write failed; ``stop`` then raises with the reason."""
         self.output = Path(output)
         self.stats: dict[str, TopicStats] = {}
         self.error = ""
@@ -94,7 +101,10 @@ class Recorder:
         self._last_seq: dict[str, int] = {}
         self._latest_ns = 0
         """The latest header stamp written: invalid payloads, having no stamp of their own, get it."""
-        self._writer = LogWriter(self.output)
+        self._on_stop = on_stop
+        self._finished = False
+        self._writer = LogWriter(self.output, size_limit=file_size_limit())
+        self._writer.reserve = metadata_size(RECORDING_METADATA, {}) + RESERVE_SLACK
         self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
         self._writer.flush()  # header and session on disk before any sample: a killed recorder leaves a valid start
         self._progress = session.declare_publisher(PROGRESS_KEY)
@@ -106,6 +116,7 @@ class Recorder:
         stats = self.stats.get(topic)
         if stats is None:
             stats = self.stats[topic] = TopicStats()
+            self._writer.reserve += len(topic.encode()) + _STATS_BOUND
         return stats
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -135,8 +146,13 @@ class Recorder:
                     batch = list(self._queue)
                     self._queue.clear()
                     done = self._stopping and not batch
-                for sample in batch:
-                    self._write(sample)
+                for i, sample in enumerate(batch):
+                    try:
+                        self._write(sample)
+                    except SizeLimitReached as e:
+                        self._give_up(batch[i:], f"{self.output}: {e}: recording stopped, the file holds every "
+                                                 "message before it")
+                        return
                 if batch:
                     with self._lock:  # the batch counts against the bound until it is written
                         self._queued_bytes -= sum(len(s.payload) for s in batch)
@@ -148,9 +164,39 @@ class Recorder:
                 if done:
                     return
         except OSError as e:
-            self.error = f"cannot write {self.output}: {e.strerror or e}"
-            with self._lock:
-                self._stopping = True
+            self._give_up([], f"cannot write {self.output}: {e.strerror or e}", write_failed=True)
+
+    def _give_up(self, unwritten: list[_Sample], reason: str, *, write_failed: bool = False) -> None:
+        """Stop taking samples (counting those not written as dropped) and end the file now."""
+        with self._lock:
+            self._stopping = True
+            for sample in [*unwritten, *self._queue]:
+                self._stats(sample.key).dropped += 1
+            self._queue.clear()
+        self.error = reason
+        if write_failed:
+            self._abandon()
+        else:
+            self._finish()
+        if self._on_stop is not None:
+            self._on_stop()
+
+    def _finish(self) -> None:
+        """Write the ``recording`` metadata and the summary; after a failed write, cut the file back instead."""
+        self._finished = True
+        try:
+            self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode()
+                                                       for t, s in sorted(self.stats.items())})
+            self._writer.close()
+        except OSError as e:
+            self.error = self.error or f"cannot finish {self.output}: {e.strerror or e}"
+            self._abandon()
+
+    def _abandon(self) -> None:
+        self._finished = True
+        kept = self._writer.abandon()
+        self.error += (f"; the file ends at its last complete chunk ({kept} bytes): "
+                       "`eventlog recover` rewrites it with its index")
 
     def _write(self, sample: _Sample) -> None:
         stats = self._stats(sample.key)
@@ -172,10 +218,10 @@ class Recorder:
         if stats.schema and stats.schema != sample.schema:
             self._write_invalid(sample, stats, f"schema {sample.schema} on a topic recorded as {stats.schema}")
             return
-        stats.schema = sample.schema
-        self._count_sequence(sample.key, header.seq, stats)
         channel = self._writer.channel(sample.key, sample.schema)
         self._writer.write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
+        stats.schema = sample.schema
+        self._count_sequence(sample.key, header.seq, stats)
         stats.messages += 1
         stats.bytes += len(sample.payload)
         stats.first_ns = header.stamp_ns if stats.first_ns is None else min(stats.first_ns, header.stamp_ns)
@@ -193,13 +239,13 @@ class Recorder:
         self._last_seq[topic] = seq
 
     def _write_invalid(self, sample: _Sample, stats: TopicStats, error: str) -> None:
-        stats.invalid += 1
         invalid = self._stats(topics.INVALID)
         event = InvalidMessage(header=Header(seq=invalid.messages, stamp_ns=self._latest_ns, frame_id=""),
                                topic=sample.key, schema=sample.schema, error=error, payload=sample.payload)
         data = encode(event)
         channel = self._writer.channel(topics.INVALID, InvalidMessage.__schema__)
         self._writer.write_bytes(channel, data, self._latest_ns, sample.received_ns, invalid.messages)
+        stats.invalid += 1
         invalid.schema = InvalidMessage.__schema__
         invalid.messages += 1
         invalid.bytes += len(data)
@@ -218,12 +264,8 @@ class Recorder:
             self._ready.notify()
         self._thread.join()
         self._progress.undeclare()
-        try:
-            self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode()
-                                                       for t, s in sorted(self.stats.items())})
-            self._writer.close()
-        except OSError as e:
-            self.error = self.error or f"cannot finish {self.output}: {e.strerror or e}"
+        if not self._finished:
+            self._finish()
         if self.error:
             raise EventlogError(self.error)
         return self.stats
