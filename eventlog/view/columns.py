@@ -1,12 +1,12 @@
 """Rows kept back and sent in one ``send_columns`` call per entity: far cheaper than a log call per row.
 
-Used for the high-rate streams (time series, the Leap palm, the laser spot), where a recording holds
-tens of thousands of rows per entity.
+Used for the high-rate streams (time series, the Leap palm, the laser spot, robot targets and links),
+where a recording holds tens of thousands of rows per entity.
 """
 
 from __future__ import annotations
 
-from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,52 +17,62 @@ SIM_TIME = "sim_time"
 TRIAL = "trial"
 """The per-trial sequence timeline."""
 
+Builder = Callable[[list[np.ndarray]], rr.ComponentColumnList]
+"""Turns the kept rows of one entity into rerun component columns."""
+
+
+def scalar_columns(rows: list[np.ndarray]) -> rr.ComponentColumnList:
+    """Rows of scalars (one or more per row, the same count in every row)."""
+    return rr.Scalars.columns(scalars=np.stack(rows))
+
+
+def point_columns(rows: list[np.ndarray]) -> rr.ComponentColumnList:
+    """Rows of 3D points, (k, 3) each."""
+    return rr.Points3D.columns(positions=np.concatenate(rows)).partition([len(r) for r in rows])
+
+
+def transform_columns(rows: list[np.ndarray]) -> rr.ComponentColumnList:
+    """Rows of rigid transforms child -> parent: translation then quaternion (x, y, z, w)."""
+    poses = np.stack(rows)
+    return rr.Transform3D.columns(translation=poses[:, :3], quaternion=poses[:, 3:])
+
 
 @dataclass
 class _Rows:
+    builder: Builder
     stamps: list[int] = field(default_factory=list)
     trials: list[int | None] = field(default_factory=list)
     values: list[np.ndarray] = field(default_factory=list)
 
 
 class Columns:
-    """Scalar and point rows by entity, with their stamps and trials, until ``send``."""
+    """Rows by entity, with their stamps and trials, until ``send``; one kind of rows per entity."""
 
     def __init__(self) -> None:
-        self._scalars: dict[str, _Rows] = defaultdict(_Rows)
-        self._points: dict[str, _Rows] = defaultdict(_Rows)
+        self._rows: dict[str, _Rows] = {}
 
-    def scalars(self, entity: str, stamp_ns: int, trial: int | None, values: list[float]) -> None:
-        """One row of scalars; every row of an entity has the same number of values."""
-        self._add(self._scalars[entity], stamp_ns, trial, np.asarray(values, dtype=np.float64))
-
-    def points(self, entity: str, stamp_ns: int, trial: int | None, positions: np.ndarray) -> None:
-        """One row of 3D points, shape (k, 3)."""
-        self._add(self._points[entity], stamp_ns, trial, np.asarray(positions, dtype=np.float32).reshape(-1, 3))
-
-    @staticmethod
-    def _add(rows: _Rows, stamp_ns: int, trial: int | None, value: np.ndarray) -> None:
+    def add(self, entity: str, builder: Builder, stamp_ns: int, trial: int | None, value: np.ndarray) -> None:
+        rows = self._rows.get(entity)
+        if rows is None:
+            rows = self._rows[entity] = _Rows(builder)
+        elif rows.builder is not builder:
+            raise ValueError(f"{entity} already holds rows of another kind")
+        elif value.ndim == 1 and value.shape != rows.values[0].shape:
+            raise ValueError(f"{entity}: a row of {value.size} values after rows of {rows.values[0].size}")
         rows.stamps.append(stamp_ns)
         rows.trials.append(trial)
         rows.values.append(value)
 
     def rows(self) -> dict[str, int]:
         """Rows kept per entity."""
-        return {e: len(r.stamps) for kind in (self._scalars, self._points) for e, r in kind.items()}
+        return {entity: len(rows.stamps) for entity, rows in self._rows.items()}
 
     def send(self, rec: rr.RecordingStream) -> None:
         """Send every kept row and forget them."""
-        for entity, rows in self._scalars.items():
+        for entity, rows in self._rows.items():
             for indexes, picked in _split_by_trial(rows):
-                values = np.stack([rows.values[i] for i in picked])
-                rec.send_columns(entity, indexes=indexes, columns=rr.Scalars.columns(scalars=values))
-        for entity, rows in self._points.items():
-            for indexes, picked in _split_by_trial(rows):
-                chunks = [rows.values[i] for i in picked]
-                columns = rr.Points3D.columns(positions=np.concatenate(chunks)).partition([len(c) for c in chunks])
-                rec.send_columns(entity, indexes=indexes, columns=columns)
-        self._scalars.clear()
-        self._points.clear()
+                rec.send_columns(entity, indexes=indexes, columns=rows.builder([rows.values[i] for i in picked]))
+        self._rows.clear()
 
 
 def _split_by_trial(rows: _Rows) -> list[tuple[list[rr.TimeColumn], list[int]]]:

@@ -7,7 +7,7 @@ import rerun as rr
 from schemas import JointState, RobotCommand
 
 from ..log_reader import LogMessage
-from .frames import AXIS_LENGTH, Frames, pose_transform
+from .frames import AXIS_LENGTH, Frames
 from .registry import shows
 from .scene import LOG, PLOTS, WORLD, Scene, entity_path
 from .trajectory import Trajectory
@@ -50,22 +50,25 @@ def joint_state(scene: Scene, message: LogMessage, event: JointState) -> None:
 
 @shows(RobotCommand.__schema__)
 def robot_command(scene: Scene, message: LogMessage, event: RobotCommand) -> None:
-    """A command as a text log; its target as a frame (and a trajectory of targets); gripper state."""
+    """A command: its target as a frame and on the trial's path of targets, the gripper state, and (except for
+    the stream of ``move_to`` set-points) a text log."""
     state = scene.state(RobotState)
-    detail = f" value {event.value:g}" if event.value else ""
-    if event.target is not None:
-        p = event.target.position
-        detail += f" target ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) in {event.header.frame_id or 'world'}"
-    scene.log(entity_path(LOG, "robots", event.robot), rr.TextLog(f"trial {event.trial}: {event.kind}{detail}"))
+    if event.kind != "move_to":
+        detail = f" value {event.value:g}" if event.value else ""
+        if event.target is not None:
+            p = event.target.position
+            detail += f" target ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) in {event.header.frame_id or 'world'}"
+        scene.log(entity_path(LOG, "robots", event.robot), rr.TextLog(f"trial {event.trial}: {event.kind}{detail}"))
     if event.kind in GRIPPER_KINDS:
         scene.scalars(entity_path(PLOTS, "robots", event.robot, "gripper_closed"), [GRIPPER_KINDS[event.kind]])
     if event.target is None:
         return
     parent = scene.state(Frames).entity(event.header.frame_id)
     base = entity_path(ROBOTS, event.robot) if parent == WORLD else entity_path(parent, "robots", event.robot)
-    scene.log(f"{base}/target", pose_transform(event.target), rr.TransformAxes3D(AXIS_LENGTH / 2))
     trajectory = state.targets.get(base)
     if trajectory is None:
         trajectory = state.targets[base] = Trajectory(f"{base}/target_path", TARGET_COLOR)
-    p = event.target.position
+        scene.log(f"{base}/target", rr.TransformAxes3D(AXIS_LENGTH / 2), static=True)
+    p, q = event.target.position, event.target.orientation
+    scene.transform(f"{base}/target", [p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
     trajectory.add(scene, (p.x, p.y, p.z))

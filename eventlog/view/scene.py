@@ -18,7 +18,7 @@ from typing import Any, TypeVar
 import numpy as np
 import rerun as rr
 
-from .columns import SIM_TIME, TRIAL, Columns
+from .columns import SIM_TIME, TRIAL, Columns, point_columns, scalar_columns, transform_columns
 
 WORLD = "world"
 IMAGE = "world/kinect/image"
@@ -63,11 +63,17 @@ class Scene:
 
     def scalars(self, entity: str, values: list[float]) -> None:
         """A time-series row at the current time, sent in a batch at the end."""
-        self.columns.scalars(entity, self.stamp_ns, self.trial, values)
+        self.columns.add(entity, scalar_columns, self.stamp_ns, self.trial, np.asarray(values, dtype=np.float64))
 
     def points(self, entity: str, positions: np.ndarray) -> None:
-        """A row of 3D points at the current time, sent in a batch at the end."""
-        self.columns.points(entity, self.stamp_ns, self.trial, positions)
+        """A row of 3D points, shape (k, 3), at the current time, sent in a batch at the end."""
+        self.columns.add(entity, point_columns, self.stamp_ns, self.trial,
+                         np.asarray(positions, dtype=np.float32).reshape(-1, 3))
+
+    def transform(self, entity: str, translation: list[float], quaternion_xyzw: list[float]) -> None:
+        """An entity's transform child -> parent at the current time, sent in a batch at the end."""
+        self.columns.add(entity, transform_columns, self.stamp_ns, self.trial,
+                         np.asarray([*translation, *quaternion_xyzw], dtype=np.float64))
 
     def state(self, kind: type[T]) -> T:
         """The one state object of a family of handlers, made on first use."""
