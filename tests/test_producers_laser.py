@@ -1,0 +1,122 @@
+"""The pan-tilt laser: angle convention, range noise on a known face, mixed pixels, dropouts, the drag user."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from producers import laser
+from producers.laser_geometry import pan_tilt_towards, point_from_sample, ray_direction
+from producers.laser_user import IDEAL, plan_drag, sample_drag_user
+from producers.scenes.objects import build_floor, build_scene, object_spec, object_to_world, resting_position
+from producers.scenes.primitives import box, build_compound
+from producers.seeds import rng_for
+
+FACE_X = 1.2
+"""The box's front face: the plane x = 1.2 m in front of the pan-tilt origin."""
+BOX_HALF = (0.15, 0.2, 0.2)
+ORIGIN = np.zeros(3)
+LEVEL = np.eye(3)
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[int]:
+    c = pb.connect(pb.DIRECT)
+    build_floor(c)
+    build_compound(c, [box(BOX_HALF, (0.0, 0.0, 0.0), (1, 1, 1, 1))], 0.0, (FACE_X + BOX_HALF[0], 0.0, 0.5),
+                   (0.0, 0.0, 0.0, 1.0))
+    yield c
+    pb.disconnect(c)
+
+
+def test_angle_convention() -> None:
+    assert np.allclose(ray_direction(0.0, 0.0), [1, 0, 0])
+    assert np.allclose(ray_direction(math.pi / 2, 0.0), [0, 1, 0])
+    assert np.allclose(ray_direction(0.3, math.pi / 2), [0, 0, 1])
+    points = np.random.default_rng(0).uniform(-2, 2, (50, 3))
+    pan, tilt = pan_tilt_towards(points)
+    assert np.allclose(point_from_sample(pan, tilt, np.linalg.norm(points, axis=1)), points)
+
+
+def _face_grid(n: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Beams at points spread over the face, ``margin`` m inside its edges."""
+    rng = np.random.default_rng(1)
+    y = rng.uniform(-BOX_HALF[1] + margin, BOX_HALF[1] - margin, n)
+    z = rng.uniform(0.5 - BOX_HALF[2] + margin, 0.5 + BOX_HALF[2] - margin, n)
+    return pan_tilt_towards(np.stack([np.full(n, FACE_X), y, z], axis=1))
+
+
+def test_points_on_a_known_face_lie_on_its_plane_within_the_noise(client: int) -> None:
+    pan, tilt = _face_grid(4000, 0.02)
+    readings = laser.read(client, ORIGIN, LEVEL, pan, tilt, rng_for(0, 0))
+    ok = readings.range_m > 0
+    points = point_from_sample(pan[ok], tilt[ok], readings.range_m[ok])
+    off_plane = points[:, 0] - FACE_X
+    # Range noise plus 5 mm quantisation, seen along beams within ~15 degrees of the normal.
+    sigma = math.sqrt(laser.RANGE_SIGMA**2 + laser.RANGE_RESOLUTION**2 / 12)
+    assert abs(off_plane.mean()) < 0.0005
+    assert off_plane.std() == pytest.approx(sigma, rel=0.15)
+    assert np.abs(off_plane).max() < 5 * sigma + laser.RANGE_RESOLUTION / 2
+    # Away from edges nothing is mixed; the only losses are the random dropouts.
+    assert not readings.straddling.any()
+    n = len(pan)
+    dropouts = (~ok).sum() / n
+    assert abs(dropouts - laser.DROPOUT_RATE) < 4 * math.sqrt(laser.DROPOUT_RATE * (1 - laser.DROPOUT_RATE) / n)
+    assert np.allclose(np.round(readings.range_m[ok] / laser.RANGE_RESOLUTION) * laser.RANGE_RESOLUTION, readings.range_m[ok])
+
+
+def test_mixed_pixels_at_the_silhouette_follow_the_model(client: int) -> None:
+    # Beams sweeping across the box's top edge onto the floor behind it.
+    n = 3000
+    rng = np.random.default_rng(2)
+    z = 0.5 + BOX_HALF[2] + rng.uniform(-0.004, 0.004, n)
+    pan, tilt = pan_tilt_towards(np.stack([np.full(n, FACE_X), rng.uniform(-0.1, 0.1, n), z], axis=1))
+    readings = laser.read(client, ORIGIN, LEVEL, pan, tilt, rng_for(0, 1))
+    straddle = readings.straddling
+    assert straddle.sum() > 300
+    share = readings.mixed[straddle].sum() / ((readings.range_m > 0) & straddle).sum()
+    expected = laser.MIXED_RATE
+    assert abs(share - expected) < 4 * math.sqrt(expected * (1 - expected) / straddle.sum())
+    # A mixed reading lies between the face and the floor behind: an outlier off both surfaces.
+    ok = readings.mixed & (readings.range_m > 0)
+    points = point_from_sample(pan[ok], tilt[ok], readings.range_m[ok])
+    assert np.all(points[:, 0] > FACE_X - 0.01)
+    beyond = points[:, 0] > FACE_X + 0.02
+    assert beyond.mean() > 0.5
+    # Readings whose spot is wholly on one surface are never mixed.
+    assert not readings.mixed[~straddle].any()
+
+
+def test_no_return_is_a_dropout(client: int) -> None:
+    readings = laser.read(client, ORIGIN, LEVEL, np.array([math.pi]), np.array([0.3]), rng_for(0, 2))
+    assert readings.range_m[0] == 0.0 and readings.true_range[0] == 0.0
+
+
+@pytest.mark.parametrize("object_id", ["C", "G", "K"])
+def test_the_ideal_drag_traces_the_objects_drag_path(object_id: str) -> None:
+    spec = object_spec(object_id)
+    c = pb.connect(pb.DIRECT)
+    try:
+        build_floor(c)
+        build_scene(c, object_id, 0.5, 0.0, math.pi + spec.view_yaw, (0.7, 0.0), (0.6, 0.8))
+        position = np.array(resting_position(object_id, 0.5, 0.0))
+        origin = np.array([-0.4, 0.0, 1.0])
+        for user, tolerance in ((IDEAL, 0.006), (sample_drag_user(np.random.default_rng(3)), 0.015)):
+            plan = plan_drag(np.random.default_rng(4), user, spec, position, math.pi + spec.view_yaw, origin, LEVEL, 0.0)
+            readings = laser.read(c, origin, LEVEL, plan.pan, plan.tilt, np.random.default_rng(5))
+            drag = slice(plan.press_index, plan.release_index + 1)
+            ok = readings.range_m[drag] > 0
+            points = origin + point_from_sample(plan.pan[drag][ok], plan.tilt[drag][ok], readings.range_m[drag][ok])
+            path = object_to_world(spec.drag_path, position, math.pi + spec.view_yaw)
+            dense = np.concatenate([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
+            distance = np.linalg.norm(points[:, None, :] - dense[None], axis=2).min(axis=1)
+            assert np.mean(distance < tolerance) > 0.85
+            # The drag starts at S and ends at E.
+            assert np.linalg.norm(points[0] - path[0]) < 2 * tolerance
+            assert np.linalg.norm(points[-1] - path[-1]) < 2 * tolerance
+    finally:
+        pb.disconnect(c)
