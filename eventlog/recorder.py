@@ -35,6 +35,8 @@ FLUSH_SECONDS = 1.0
 PROGRESS_KEY = "_eventlog/recorder/progress"
 """Where the recorder publishes how many samples it has taken off the bus (for flow control)."""
 RECORDING_METADATA = "recording"
+STOPPED_AFTER_S = 1.0
+"""A topic silent this long (or ten of its periods, when longer) as recording ends has stopped."""
 
 
 @dataclass
@@ -103,6 +105,7 @@ class Recorder:
         """The latest header stamp written: invalid payloads, having no stamp of their own, get it."""
         self._on_stop = on_stop
         self._finished = False
+        self._stopped_ns: int | None = None
         self._writer = LogWriter(self.output, size_limit=file_size_limit())
         self._writer.reserve = metadata_size(RECORDING_METADATA, {}) + RESERVE_SLACK
         self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
@@ -259,6 +262,7 @@ class Recorder:
         """Stop listening, write what is queued, the ``recording`` metadata and the summary."""
         for subscriber in self._subscribers:
             subscriber.undeclare()
+        self._stopped_ns = time.time_ns()
         with self._lock:
             self._stopping = True
             self._ready.notify()
@@ -269,3 +273,16 @@ class Recorder:
         if self.error:
             raise EventlogError(self.error)
         return self.stats
+
+    def stopped(self) -> dict[str, float]:
+        """Topics that went silent before recording ended (see ``STOPPED_AFTER_S``): seconds since their last sample."""
+        end_ns = self._stopped_ns or time.time_ns()
+        silent = {}
+        for topic, s in sorted(self.stats.items()):
+            if s.last_receive_ns is None or s.first_ns is None or s.last_ns is None:
+                continue
+            period_s = (s.last_ns - s.first_ns) / 1e9 / (s.messages - 1) if s.messages > 1 else 0.0
+            quiet_s = (end_ns - s.last_receive_ns) / 1e9
+            if quiet_s > max(STOPPED_AFTER_S, 10 * period_s):
+                silent[topic] = round(quiet_s, 3)
+        return silent
