@@ -58,6 +58,7 @@ def record(
     from .recorder import Recorder
 
     check_output(output, force=force)
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
     if scenario is not None:
         from .scenarios import ScenarioArgs
 
@@ -65,14 +66,14 @@ def record(
         return
     stop = stop_on_signals()
     session = open_session(listen or ([] if connect else [DEFAULT_LISTEN]), connect)
-    recorder = Recorder(session, output, keyexprs or [KEY_ROOT])
+    recorder = Recorder(session, output, keyexprs or [KEY_ROOT], on_stop=stop.set)
     err.print(f"recording {', '.join(keyexprs or [KEY_ROOT])} into {output} (Ctrl-C to stop)")
     stop.wait(duration)
     try:
-        stats = recorder.stop()
+        recorder.stop()
     finally:
         session.close()
-    print_recording(output, stats)
+        print_recording(output, recorder.stats, recorder.stopped())
 
 
 def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None:
@@ -91,15 +92,17 @@ def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None
                             f"topics stopped: {', '.join(report.stopped_topics)}")
 
 
-def print_recording(output: Path, stats: dict) -> None:
-    """The per-topic table a recording ends with: messages, bytes and every kind of loss."""
+def print_recording(output: Path, stats: dict, stopped: dict[str, float] | None = None) -> None:
+    """The per-topic table a recording ends with: messages, bytes, every kind of loss, topics that stopped."""
     table = Table(title=f"{output}")
-    for column in ("topic", "schema", "messages", "bytes", "dropped", "gaps", "invalid", "oversized"):
+    for column in ("topic", "schema", "messages", "bytes", "dropped", "gaps", "restarts", "invalid", "oversized"):
         table.add_column(column, justify="left" if column in ("topic", "schema") else "right")
     for topic, s in sorted(stats.items()):
         table.add_row(topic, s.schema, str(s.messages), human_bytes(s.bytes), str(s.dropped), str(s.gaps),
-                      str(s.invalid), str(s.oversized))
+                      str(s.restarts), str(s.invalid), str(s.oversized))
     out.print(table)
+    if stopped:
+        out.print("stopped before the end: " + ", ".join(f"{t} (silent {s:.1f} s)" for t, s in stopped.items()))
 
 
 @app.command()
