@@ -45,6 +45,8 @@ EXPECTED_ROWS = {
     "/world/kinect/image/grasps/user/axis": TRIALS,
     "/world/leap/palm": TRIALS * LEAP_FRAMES,
     "/world/leap/trajectory/raw": TRIALS,
+    "/world/leap/trajectory/filtered": TRIALS,
+    "/plots/leap/palm_filtered_mm": TRIALS * LEAP_FRAMES,
     "/world/leap/taps": TRIALS,
     "/plots/leap/palm_mm": TRIALS * LEAP_FRAMES,
     "/plots/laser/range_m": TRIALS * SAMPLES,
@@ -189,3 +191,16 @@ def test_grasp_frame_has_the_instructed_rotation(store: ChunkStore) -> None:
     # R_Obj columns x = (0, 0, -1), y = (0, 1, 0), z = (1, 0, 0): a quarter turn about +y
     assert np.abs(q) == pytest.approx([0.0, np.sqrt(0.5), 0.0, np.sqrt(0.5)], abs=1e-6)
     assert q[1] * q[3] > 0
+
+
+def test_trajectories_are_one_strip_per_trial_from_its_first_frame(store: ChunkStore) -> None:
+    entity = "/world/leap/trajectory/filtered"
+    rows = table(store, entity)
+    assert rows.column("sim_time").cast(pa.int64()).to_pylist() == [(1 + 10 * t) * 10**9 + 300 * 10**6
+                                                                      for t in range(TRIALS)]
+    raw = np.array(table(store, "/world/leap/trajectory/raw").column(
+        "/world/leap/trajectory/raw:LineStrips3D:strips").to_pylist()[0][0])
+    smooth = np.array(rows.column(f"{entity}:LineStrips3D:strips").to_pylist()[0][0])
+    assert raw.shape == smooth.shape == (LEAP_FRAMES, 3)
+    assert smooth[0] == pytest.approx(raw[0])  # the filter starts at rest on the first sample
+    assert 0 < smooth[-1][0] < raw[-1][0]  # and lags the hand moving along +x

@@ -1,10 +1,16 @@
-"""The Leap Motion hand: the palm and its trajectory per trial, palm position series, taps."""
+"""The Leap Motion hand: the palm, its raw and filtered trajectories per trial, palm position series, taps.
+
+The filtered trajectory runs the teleoperation consumer's own Butterworth low-pass (its default order and
+cut-off, paper Sec. 2.1) over the raw palm positions, restarting at each trial as the consumer does.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import rerun as rr
 
+from consumers.teach.lowpass import CausalLowPass
+from consumers.teach.teleop import TeleopParams
 from schemas import LeapFrame, LeapGesture
 
 from ..log_reader import LogMessage
@@ -15,24 +21,39 @@ from .trajectory import Trajectory
 
 PALM = f"{LEAP}/palm"
 RAW_TRAJECTORY = f"{LEAP}/trajectory/raw"
+FILTERED_TRAJECTORY = f"{LEAP}/trajectory/filtered"
 TAPS = f"{LEAP}/taps"
 PALM_SERIES = f"{PLOTS}/leap/palm_mm"
+FILTERED_SERIES = f"{PLOTS}/leap/palm_filtered_mm"
 GRAB_SERIES = f"{PLOTS}/leap/grab_strength"
 M_PER_MM = 1e-3
 """The Leap reports millimetres; the scene is in metres."""
 RAW_COLOR = (230, 120, 60)
+FILTERED_COLOR = (60, 200, 230)
 TAP_COLOR = (255, 60, 200)
 
 
 class LeapState:
-    """The raw palm trajectory; the series' names are logged once."""
+    """The raw and filtered palm trajectories and the filter's state; the series' names are logged once."""
 
     def __init__(self) -> None:
         self.raw = Trajectory(RAW_TRAJECTORY, RAW_COLOR)
+        self.filtered = Trajectory(FILTERED_TRAJECTORY, FILTERED_COLOR)
+        params = TeleopParams()
+        self.lowpass = CausalLowPass(params.order, params.cutoff)
+        self.lowpass_trial: int | None = None
         self.named = False
+
+    def filter(self, trial: int | None, palm_mm: np.ndarray) -> np.ndarray:
+        """The filtered palm position, the filter restarting with each trial."""
+        if trial != self.lowpass_trial:
+            self.lowpass.reset()
+            self.lowpass_trial = trial
+        return self.lowpass.step(palm_mm)
 
     def finish(self, scene: Scene) -> None:
         self.raw.draw(scene)
+        self.filtered.draw(scene)
 
 
 @shows(LeapFrame.__schema__)
@@ -41,6 +62,7 @@ def leap_frame(scene: Scene, message: LogMessage, event: LeapFrame) -> None:
     state = scene.state(LeapState)
     if not state.named:
         scene.log(PALM_SERIES, rr.SeriesLines(names=["x", "y", "z"]), static=True)
+        scene.log(FILTERED_SERIES, rr.SeriesLines(names=["x filtered", "y filtered", "z filtered"]), static=True)
         scene.log(GRAB_SERIES, rr.SeriesLines(names=["grab strength"]), static=True)
         state.named = True
     p = event.palm_position
@@ -48,6 +70,9 @@ def leap_frame(scene: Scene, message: LogMessage, event: LeapFrame) -> None:
     scene.points(PALM, np.array([metres]))
     state.raw.add(scene, metres)
     scene.scalars(PALM_SERIES, [p.x, p.y, p.z])
+    smooth = state.filter(scene.trial, np.array([p.x, p.y, p.z]))
+    state.filtered.add(scene, tuple(float(c) * M_PER_MM for c in smooth))
+    scene.scalars(FILTERED_SERIES, list(smooth))
     scene.scalars(GRAB_SERIES, [event.grab_strength])
 
 
