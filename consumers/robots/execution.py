@@ -1,0 +1,236 @@
+"""Executing a grasp plan in the simulated world: drive, pre-grasp, approach, close, lift.
+
+The world (table, wooden base, object) is rebuilt from the trial's ObjectTruth: only this
+simulation of the physical world reads truth; the plan it executes came from the laser grasp alone.
+Every command and a JointState sample stream are recorded on the simulated clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from producers.scenes.objects import build_object, build_support, build_table
+from schemas import ObjectTruth
+
+from ..laser.transforms import array, homogeneous
+from .manipulator import FINGER_LINKS, SPEC, MobileManipulator, robot_frame
+from .planning import MobileParams, Plan
+from .sim import configure
+
+ROBOT_FRAME = "mobile_base"
+"""Sigma_R, the frame of the arm targets."""
+BASE_JOINT_NAMES = ("base_x", "base_y", "base_yaw")
+NAMES = BASE_JOINT_NAMES + SPEC.joint_names
+SETTLE_S = 0.25
+HOLD_S = 0.5
+CLOSED = 0.001
+"""Finger opening (m, each) at which the gripper counts as closed on nothing."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """A command as the robot issued it: offset from the trial's start, kind, target and scalar."""
+
+    t_ns: int
+    kind: str
+    target: np.ndarray | None
+    frame: str
+    value: float
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One JointState sample in NAMES order."""
+
+    t_ns: int
+    position: list[float]
+    velocity: list[float]
+    effort: list[float]
+
+
+@dataclass
+class Outcome:
+    """What happened in the world."""
+
+    success: bool = False
+    reason: str = ""
+    stage: str = "reach"
+    grip_width: float = 0.0
+    grip_load: float = 0.0
+    lift: float = 0.0
+    duration_s: float = 0.0
+    commands: list[Command] = field(default_factory=list)
+    samples: list[Sample] = field(default_factory=list)
+
+
+def object_yaw(truth: ObjectTruth) -> float:
+    """The object's rotation about the world z from its truth pose."""
+    q = truth.pose.orientation
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class WorldRun:
+    """One trial's world in one pybullet client: build it, then execute a plan step by step."""
+
+    def __init__(self, client: int, params: MobileParams, truth: ObjectTruth, rng: np.random.Generator):
+        self.params = params
+        self.client = client
+        configure(client, params.time_step_s)
+        position, yaw = array(truth.pose.position), object_yaw(truth)
+        self.table = build_table(client, params.table_centre, params.table_size)
+        self.support = build_support(client, truth.object_id, position, yaw)
+        self.object = build_object(client, truth.object_id, position, yaw)
+        self.base = tuple(params.start)
+        self.arm = MobileManipulator(client, self.base)
+        for static in (self.table, self.support):
+            if static is not None:  # the kinematic base drives past furniture; the map keeps it off the table
+                pb.setCollisionFilterPair(self.arm.body, static, -1, -1, 0, physicsClientId=client)
+        self._hold_arm(np.array(SPEC.home))
+        self._fingers(SPEC.finger_travel)
+        self.rng = rng
+        self.steps = 0
+        self.every = max(1, round(1.0 / (params.joint_state_hz * params.time_step_s)))
+        self.base_velocity = (0.0, 0.0, 0.0)
+        self.outcome = Outcome()
+
+    @property
+    def t_ns(self) -> int:
+        return round(self.steps * self.params.time_step_s * 1e9)
+
+    def execute(self, plan: Plan) -> Outcome:
+        """Run the plan to the end or to the first failure."""
+        self._idle(SETTLE_S)
+        start_z = self._object_z()
+        self._drive(plan)
+        grasp = plan.grasp_in_robot
+        pregrasp = homogeneous(grasp[:3, :3], grasp[:3, 3] - self.params.pregrasp_m * grasp[:3, 2])
+        self.outcome.stage = "approach"
+        self._command("open_gripper", None, "", 2.0 * plan.opening)
+        self._fingers(plan.opening)
+        self._command("move_to", pregrasp, ROBOT_FRAME, 0.0)
+        if not self._track([plan.pregrasp], self._joint_time(np.array(SPEC.home), plan.pregrasp), estop=True):
+            return self._finish()
+        self._command("approach", grasp, ROBOT_FRAME, 0.0)
+        if not self._track(plan.approach, self.params.pregrasp_m / self.params.approach_speed_mps, estop=True):
+            return self._finish()
+        self.outcome.stage = "grasp"
+        self._command("close_gripper", None, "", self.params.load_threshold_n)
+        if not self._close():
+            return self._finish()
+        self.outcome.stage = "lift"
+        self._command("lift", None, "world", self.params.lift_m)
+        self._track(plan.lift, self.params.lift_m / self.params.lift_speed_mps)
+        self._idle(HOLD_S)
+        self.outcome.lift = self._object_z() - start_z
+        held = all(pb.getContactPoints(self.object, self.arm.body, -1, link, physicsClientId=self.client)
+                   for link in FINGER_LINKS)
+        if held and self.outcome.lift >= self.params.min_lift_share * self.params.lift_m:
+            self.outcome.success, self.outcome.stage = True, "done"
+        elif held:
+            self.outcome.reason = f"not lifted: the object rose only {self.outcome.lift * 100:.1f} cm"
+        else:
+            self.outcome.reason = (f"slipped: the object is not between the fingers after the lift "
+                                   f"(rose {self.outcome.lift * 100:.1f} cm)")
+        return self._finish()
+
+    def _finish(self) -> Outcome:
+        self.outcome.duration_s = self.steps * self.params.time_step_s
+        return self.outcome
+
+    def _drive(self, plan: Plan) -> None:
+        """Drive straight to the planned base pose; the base ends off it by the localisation error."""
+        p = self.params
+        goal = np.array(plan.base)
+        error = np.concatenate([self.rng.normal(0.0, p.localisation_sigma_m, 2),
+                                self.rng.normal(0.0, math.radians(p.localisation_sigma_deg), 1)])
+        actual = goal + error
+        self._command("move_base", robot_frame(plan.base), "world", plan.travel)
+        start = np.array(self.base)
+        turn = (actual[2] - start[2] + math.pi) % (2 * math.pi) - math.pi
+        distance = float(np.linalg.norm(actual[:2] - start[:2]))
+        duration = max(distance / p.drive_speed_mps, abs(turn) / p.turn_speed_radps, p.time_step_s)
+        steps = max(1, round(duration / p.time_step_s))
+        delta = np.array([actual[0] - start[0], actual[1] - start[1], turn])
+        self.base_velocity = tuple(delta / (steps * p.time_step_s))
+        for k in range(1, steps + 1):
+            self._set_base(start + delta * (k / steps))
+            self._step()
+        self.base_velocity = (0.0, 0.0, 0.0)
+
+    def _set_base(self, base: np.ndarray) -> None:
+        self.base = (float(base[0]), float(base[1]), float(base[2]))
+        self.arm.drive_to(self.base)
+
+    def _joint_time(self, a: np.ndarray, b: np.ndarray) -> float:
+        return max(float(np.max(np.abs(b - a))) / self.params.joint_speed_radps, 0.5)
+
+    def _track(self, waypoints: Sequence[np.ndarray], duration: float, estop: bool = False) -> bool:
+        """Follow joint waypoints with a minimum-jerk profile over ``duration``; False on an emergency stop."""
+        path = np.vstack([self.arm.arm_q(), *waypoints])
+        steps = max(1, round(duration / self.params.time_step_s))
+        for k in range(1, steps + 1):
+            tau = k / steps
+            s = (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (len(path) - 1)
+            i = min(int(s), len(path) - 2)
+            self._hold_arm(path[i] + (s - i) * (path[i + 1] - path[i]))
+            self._step()
+            if estop and self._touching_static():
+                self.outcome.reason = "emergency stop: the hand touched the table or the object's base"
+                return False
+        return True
+
+    def _close(self) -> bool:
+        """Close both fingers until the motor load passes the threshold; False if they close on nothing."""
+        p = self.params
+        steps = round((SPEC.finger_travel / p.close_speed_mps + 0.5) / p.time_step_s)
+        for _ in range(steps):
+            pb.setJointMotorControlArray(self.arm.body, SPEC.finger_joints, pb.VELOCITY_CONTROL,
+                                         targetVelocities=[-p.close_speed_mps] * 2, forces=[p.grip_force_n] * 2,
+                                         physicsClientId=self.client)
+            self._step()
+            states = pb.getJointStates(self.arm.body, SPEC.finger_joints, physicsClientId=self.client)
+            widths = [s[0] for s in states]
+            loads = [abs(s[3]) for s in states]
+            if min(loads) >= p.load_threshold_n:
+                self.outcome.grip_width, self.outcome.grip_load = sum(widths), min(loads)
+                return True
+            if max(widths) <= CLOSED:
+                break
+        self.outcome.grip_width = sum(widths)
+        self.outcome.reason = "the gripper closed on nothing: no motor load"
+        return False
+
+    def _touching_static(self) -> bool:
+        return any(pb.getContactPoints(self.arm.body, body, physicsClientId=self.client)
+                   for body in (self.table, self.support) if body is not None)
+
+    def _hold_arm(self, q: np.ndarray) -> None:
+        pb.setJointMotorControlArray(self.arm.body, SPEC.arm_joints, pb.POSITION_CONTROL, targetPositions=q.tolist(),
+                                     forces=self.arm.max_force.tolist(), physicsClientId=self.client)
+
+    def _fingers(self, opening: float) -> None:
+        pb.setJointMotorControlArray(self.arm.body, SPEC.finger_joints, pb.POSITION_CONTROL, targetPositions=[opening] * 2,
+                                     forces=[self.params.grip_force_n] * 2, physicsClientId=self.client)
+
+    def _idle(self, seconds: float) -> None:
+        for _ in range(round(seconds / self.params.time_step_s)):
+            self._step()
+
+    def _step(self) -> None:
+        pb.stepSimulation(physicsClientId=self.client)
+        self.steps += 1
+        if self.steps % self.every == 0:
+            position, velocity, effort = self.arm.joint_states()
+            self.outcome.samples.append(Sample(self.t_ns, [*self.base, *position],
+                                               [*self.base_velocity, *velocity], [0.0, 0.0, 0.0, *effort]))
+
+    def _command(self, kind: str, target: np.ndarray | None, frame: str, value: float) -> None:
+        self.outcome.commands.append(Command(self.t_ns, kind, target, frame, value))
+
+    def _object_z(self) -> float:
+        return pb.getBasePositionAndOrientation(self.object, physicsClientId=self.client)[0][2]
