@@ -56,7 +56,8 @@ def detect_collar(rng: np.random.Generator, truth: Box) -> tuple[Box, float, boo
         dv = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 0.8)) * h
     edges = np.array([u0 - MARGIN * w + du, v0 - MARGIN * h + dv, u1 + MARGIN * w + du, v1 + MARGIN * h + dv])
     edges = edges + rng.normal(0.0, JITTER_PX, 4)
-    box = _clip(tuple(int(round(e)) for e in edges))  # type: ignore[arg-type]
+    a, b, c, d = (int(round(float(e))) for e in edges)
+    box = _clip((a, b, c, d))
     confidence = float(rng.uniform(0.35, 0.7) if off else rng.uniform(0.65, 0.97))
     return box, confidence, off
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -116,15 +117,19 @@ class DepthScene:
         return np.where(self.shadow, 1.0, np.where(self.edge, EDGE_LOSS, 0.0)).astype(np.float32)
 
 
+@lru_cache(maxsize=1)
 def _rays() -> np.ndarray:
+    """Per-pixel viewing rays (x/z, y/z, 1) of the optical frame, (480, 640, 3) float32, read-only."""
     v, u = np.mgrid[0:HEIGHT, 0:WIDTH].astype(np.float64)
-    return np.stack([(u - CX) / FX, (v - CY) / FY, np.ones_like(u)], axis=-1)
+    rays = np.stack([(u - CX) / FX, (v - CY) / FY, np.ones_like(u)], axis=-1).astype(np.float32)
+    rays.flags.writeable = False
+    return rays
 
 
 def analyse(depth: np.ndarray) -> DepthScene:
     """Incidence angles and projector shadows of a noise-free depth image."""
     rays = _rays()
-    points = rays * depth[..., None]
+    points = rays * depth[..., None].astype(np.float32)
     du = np.gradient(points, axis=1)
     dv = np.gradient(points, axis=0)
     normal = np.cross(du, dv)

@@ -80,8 +80,10 @@ def _trial(
     proposal = propose([(t, e) for t, e in sensing if not topics.is_truth(t)])
     if not isinstance(proposal, GraspPoint):
         raise ValueError(f"propose returned {type(proposal).__name__} for trial {trial}, not a GraspPoint")
-    truth = next(e for t, e in sensing if isinstance(e, ShirtTruth))
     p = proposal.position
+    if not np.all(np.isfinite([p.x, p.y, p.z, proposal.theta])):
+        raise ValueError(f"the proposal for trial {trial} is not a finite grasp: position {p}, theta {proposal.theta}")
+    truth = next(e for t, e in sensing if isinstance(e, ShirtTruth))
     take_over = sensing[-1][1].header.stamp_ns / 1e9 + ROBOT_MOVE
     good = truth.grasp_position
     correction = plan_correction(rng_for(seed, trial, _USER), user, take_over, np.array([p.x, p.y, p.z]),

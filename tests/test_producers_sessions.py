@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Iterator, Sequence
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -155,9 +157,11 @@ def test_laser_same_seed_same_bytes_other_seed_other_scene(laser_events: Events)
 @pytest.mark.parametrize("call, message", [
     (lambda: teach_session(1, 0, 2, centre_proposer), "trials >= 1"),
     (lambda: teach_session(1, 3, 3, centre_proposer), "buttons 1 or 2"),
+    (lambda: teach_session(1, 1, 2, lambda events: msgspec.structs.replace(centre_proposer(events), theta=math.nan)),
+     "not a finite grasp"),
     (lambda: laser_session(1, "AZ"), "objects from ABCDEFGHIJKL"),
     (lambda: laser_session(1, "A", users=-1), "users >= 0"),
 ])
-def test_bad_session_arguments_say_why(call, message: str) -> None:  # type: ignore[no-untyped-def]
+def test_bad_session_arguments_say_why(call: Callable[[], Iterator[tuple[str, Event]]], message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        next(iter(call()))
+        list(call())

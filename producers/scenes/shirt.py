@@ -201,9 +201,9 @@ def shirt_mesh(params: ShirtParams, surface: ShirtSurface) -> tuple[np.ndarray, 
     ins = surface.inside
     cells = ins[:-1, :-1] & ins[:-1, 1:] & ins[1:, :-1] & ins[1:, 1:]
     tris = np.stack([a[cells], b[cells], d[cells], a[cells], d[cells], c[cells]], axis=1).reshape(-1, 3)
-    used = np.unique(tris)
-    remap = np.full(x.size, -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
+    used = np.zeros(x.size, dtype=bool)
+    used[tris.reshape(-1)] = True
+    remap = np.cumsum(used) - 1
     return vertices[used], remap[tris]
 
 
