@@ -120,3 +120,16 @@ def test_calibration_and_pose_events() -> None:
     assert tf.translation.z == pytest.approx(TABLE_HEIGHT + 1.0)
     q = tf.rotation
     assert abs(q.x) == pytest.approx(1.0)  # half a turn about x: y -> -y, z -> -z
+
+
+@pytest.mark.parametrize("tilt_deg, lost", [(40.0, (0.0, 0.02)), (84.0, (0.95, 1.0))])
+def test_grazing_surfaces_lose_their_depth(client: int, tilt_deg: float, lost: tuple[float, float]) -> None:
+    pb.resetSimulation(physicsClientId=client)
+    build_table(client, (0.0, 0.0), (1.6, 1.2))
+    # A large thin plate tilted about the image's horizontal axis, its centre on the optical axis.
+    tilt = math.radians(tilt_deg)
+    build_compound(client, [box((0.3, 0.3, 0.002), (0.0, 0.0, 0.0), (1, 1, 1, 1))], 0.0,
+                   (0.0, 0.0, TABLE_HEIGHT + 0.2), pb.getQuaternionFromEuler((tilt, 0.0, 0.0)))
+    frames = _frames(kinect.analyse(kinect.render_depth(client)), 2, seed=2)
+    centre = frames[:, 236:244, 300:340]
+    assert lost[0] <= (centre == 0).mean() <= lost[1]
