@@ -7,7 +7,6 @@ encoding is JSON, and come raw (``event`` is None) when it is not.
 from __future__ import annotations
 
 import io
-import itertools
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +20,7 @@ from mcap.summary import Summary
 
 from schemas import Event
 
+from .chunks import ChunkError, chunk_records, overlapping_groups, split_records
 from .codec import decode
 from .errors import EventlogError
 
@@ -28,6 +28,14 @@ MAGIC = b"\x89MCAP0\r\n"
 _DECODE_ERRORS = (ValueError, TypeError)
 _READ_ERRORS = Exception
 """A damaged file can make the mcap library fail in many ways (struct, zstd, lz4, key errors...)."""
+
+
+_Row = tuple[Schema | None, Channel, int, int, int, bytes]
+"""(schema, channel, log_time, sequence, publish_time, data)."""
+
+
+def _order(row: _Row) -> tuple[int, str, int]:
+    return row[2], row[1].topic, row[3]
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,28 +192,43 @@ class LogReader:
         bytes (``event`` None) in raw mode or for other message encodings.
         """
         wanted = None if topics is None else set(topics)
-        ordered = self._indexed_messages(wanted, start_ns, end_ns) if self.indexed else \
-            self._scanned_messages(wanted, start_ns, end_ns)
-        for _, group in itertools.groupby(ordered, key=lambda m: m[2].log_time):
-            for schema, channel, message in sorted(group, key=lambda m: (m[1].topic, m[2].sequence)):
-                yield self._message(schema, channel, message, raw)
+        rows = self._indexed_rows(wanted, start_ns, end_ns) if self.indexed else \
+            self._scanned_rows(wanted, start_ns, end_ns)
+        for schema, channel, log_time, sequence, publish_time, data in rows:
+            yield self._message(schema, channel, log_time, sequence, publish_time, data, raw)
 
-    def _indexed_messages(self, topics: set[str] | None, start_ns: int | None,
-                          end_ns: int | None) -> Iterator[tuple[Schema | None, Channel, Message]]:
-        self._file.seek(0)
-        reader = SeekingReader(self._file, validate_crcs=True, record_size_limit=max(1, _file_size(self._file)))
+    def _indexed_rows(self, topics: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[_Row]:
+        summary = self.summary
+        channels, schemas = dict(summary.channels), dict(summary.schemas)
+        candidates = [i for i in summary.chunk_indexes
+                      if (start_ns is None or i.message_end_time >= start_ns)
+                      and (end_ns is None or i.message_start_time < end_ns)
+                      and (topics is None or not i.message_index_offsets or any(
+                          c in channels and channels[c].topic in topics for c in i.message_index_offsets))]
         try:
-            yield from reader.iter_messages(topics=topics, starting_at=start_ns, ending_before=end_ns,
-                                            log_time_order=True)
+            for group in overlapping_groups(candidates):
+                rows = []
+                for index in group:
+                    for log_time, channel_id, sequence, publish_time, data in split_records(
+                            chunk_records(self._file, index), channels, schemas):
+                        channel = channels.get(channel_id)
+                        if channel is None:
+                            raise ChunkError(f"message on unknown channel {channel_id}")
+                        if (topics is not None and channel.topic not in topics) or \
+                                (start_ns is not None and log_time < start_ns) or (end_ns is not None and log_time >= end_ns):
+                            continue
+                        rows.append((schemas.get(channel.schema_id), channel, log_time, sequence, publish_time, data))
+                rows.sort(key=_order)
+                yield from rows
         except _READ_ERRORS as e:
             self._damaged(self.contents, e)
 
-    def _scanned_messages(self, topics: set[str] | None, start_ns: int | None,
-                          end_ns: int | None) -> Iterator[tuple[Schema | None, Channel, Message]]:
-        found = [m for m in self.in_file_order(topics)
-                 if (start_ns is None or m[2].log_time >= start_ns) and (end_ns is None or m[2].log_time < end_ns)]
-        found.sort(key=lambda m: m[2].log_time)
-        yield from found
+    def _scanned_rows(self, topics: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[_Row]:
+        rows = [(schema, channel, m.log_time, m.sequence, m.publish_time, m.data)
+                for schema, channel, m in self.in_file_order(topics)
+                if (start_ns is None or m.log_time >= start_ns) and (end_ns is None or m.log_time < end_ns)]
+        rows.sort(key=_order)
+        yield from rows
 
     def in_file_order(self, topics: set[str] | None = None) -> Iterator[tuple[Schema | None, Channel, Message]]:
         """(schema, channel, message) as they stand in the file, reading up to any damage."""
@@ -222,17 +245,17 @@ class LogReader:
         if contents.cut:
             self.contents.cut = contents.cut
 
-    def _message(self, schema: Schema | None, channel: Channel, message: Message, raw: bool) -> LogMessage:
+    def _message(self, schema: Schema | None, channel: Channel, log_time: int, sequence: int, publish_time: int,
+                 data: bytes, raw: bool) -> LogMessage:
         name = schema.name if schema is not None else ""
         event = None
         if not raw and channel.message_encoding == "json":
             try:
-                event = decode(name, message.data)
+                event = decode(name, data)
             except _DECODE_ERRORS as e:
-                raise EventlogError(f"{self.path}: message {message.sequence} on {channel.topic} does not match "
+                raise EventlogError(f"{self.path}: message {sequence} on {channel.topic} does not match "
                                     f"schema {name}: {e}") from None
-        return LogMessage(channel.topic, name, message.log_time, message.publish_time, message.sequence,
-                          message.data, channel.message_encoding, event)
+        return LogMessage(channel.topic, name, log_time, publish_time, sequence, data, channel.message_encoding, event)
 
     def events(self, topics: Iterable[str] | None = None, **filters: Any) -> Iterator[tuple[str, Event]]:
         """(topic, event) for each message of a registered schema, in log order."""

@@ -1,0 +1,86 @@
+"""``eventlog bench replay``: replay speed through all consumers, and typed reading beside bare mcap.
+
+For a teach and a laser recording (recorded here from their seeds): events per second and how
+many times faster than real (simulated) time the whole consumer graph runs, and how fast the
+typed reader goes compared with iterating the same file with ``mcap`` alone.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from mcap.reader import make_reader
+
+from ..consumer_setup import specs_for
+from ..log_reader import LogReader
+from ..replay import replay_file
+from ..scenario import record_session
+from ..scenarios import ScenarioArgs, scenario_events
+
+SCENARIOS = {
+    "teach": ScenarioArgs("teach", seed=1, trials=10),
+    "laser": ScenarioArgs("laser", seed=1),
+}
+
+
+def _best_of(runs: int, work) -> float:
+    best = float("inf")
+    for _ in range(runs):
+        start = time.perf_counter()
+        work()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
+    """Replay and read timings of one recording."""
+    with LogReader(recording) as reader:
+        topics = [c.topic for c in reader.contents.channels.values()]
+        stats = reader.contents.statistics
+    specs = specs_for(None, {}, topics)
+    counts: dict[str, int] = {}
+
+    def replay() -> None:
+        result = replay_file(recording, workdir / "results.mcap", specs, force=True)
+        counts.update(events_in=result.events_in, events_out=result.events_out, span_ns=result.span_ns)
+
+    def typed() -> None:
+        with LogReader(recording) as r:
+            for _ in r.messages():
+                pass
+
+    def bare() -> None:
+        with open(recording, "rb") as f:
+            for _ in make_reader(f).iter_messages(log_time_order=True):
+                pass
+
+    replay_s = _best_of(runs, replay)
+    typed_s, bare_s = _best_of(runs, typed), _best_of(runs, bare)
+    simulated_s = (stats.message_end_time - stats.message_start_time) / 1e9
+    return {
+        "file_bytes": recording.stat().st_size,
+        "messages": stats.message_count,
+        "consumers": sorted(s.cls.name for s in specs),
+        "derived_events": counts["events_out"],
+        "replay_s": round(replay_s, 4),
+        "replay_events_per_s": round(counts["events_in"] / replay_s, 1),
+        "simulated_s": round(simulated_s, 3),
+        "x_real_time": round(simulated_s / replay_s, 1),
+        "typed_read_s": round(typed_s, 4),
+        "bare_mcap_read_s": round(bare_s, 4),
+        "typed_vs_bare_ratio": round(bare_s / typed_s, 3),
+    }
+
+
+def run(runs: int = 3) -> dict[str, Any]:
+    """Record each scenario once, then time its replay and reading."""
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, args in SCENARIOS.items():
+            recording = Path(tmp) / f"{name}.mcap"
+            record_session(scenario_events(args), recording, scenario=name, seed=args.seed, extra=args.metadata())
+            results[name] = bench_file(recording, Path(tmp), runs)
+    return {"goals": {"x_real_time": ">= 50", "typed_vs_bare_ratio": ">= 0.5"}, "scenarios": results}

@@ -1,0 +1,96 @@
+"""Fast reading of an indexed MCAP's chunks: decompress, check, and split into message tuples.
+
+The ``mcap`` library parses every record into a Python object and merges messages one by one
+through a heap; for replay that is most of the reading time. Here a chunk is decompressed once,
+its message headers are read with one ``struct`` call each, and chunks whose time ranges overlap
+are sorted together, so messages come out in (log_time, topic, sequence) order at C speed.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+from collections.abc import Iterable, Iterator
+from typing import IO
+
+import lz4.frame
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.records import Channel, ChunkIndex, Schema
+
+_RECORD = struct.Struct("<BQ")
+_MESSAGE = struct.Struct("<HIQQ")
+_CHUNK_HEAD = struct.Struct("<QQQI")
+_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x03, 0x04, 0x05, 0x06
+_zstd = zstandard.ZstdDecompressor()
+
+RawMessage = tuple[int, int, int, int, bytes]
+"""(log_time, channel_id, sequence, publish_time, data)."""
+
+
+class ChunkError(ValueError):
+    """A chunk that cannot be read: bad CRC, unknown compression, or broken records."""
+
+
+def chunk_records(f: IO[bytes], index: ChunkIndex, validate_crc: bool = True) -> bytes:
+    """The uncompressed records of the chunk that ``index`` points to."""
+    f.seek(index.chunk_start_offset)
+    raw = f.read(index.chunk_length)
+    if len(raw) < index.chunk_length or raw[0] != _OP_CHUNK:
+        raise ChunkError(f"no chunk at offset {index.chunk_start_offset}")
+    _, _, size, crc = _CHUNK_HEAD.unpack_from(raw, 9)
+    pos = 9 + _CHUNK_HEAD.size
+    (name_len,) = struct.unpack_from("<I", raw, pos)
+    compression = raw[pos + 4:pos + 4 + name_len].decode()
+    pos += 4 + name_len
+    (data_len,) = struct.unpack_from("<Q", raw, pos)
+    data = raw[pos + 8:pos + 8 + data_len]
+    try:
+        if compression == "zstd":
+            data = _zstd.decompress(data, max_output_size=size)
+        elif compression == "lz4":
+            data = lz4.frame.decompress(data)
+        elif compression:
+            raise ChunkError(f"chunk at offset {index.chunk_start_offset} uses unknown compression {compression!r}")
+    except (zstandard.ZstdError, RuntimeError) as e:
+        raise ChunkError(f"chunk at offset {index.chunk_start_offset} does not decompress: {e}") from None
+    if validate_crc and crc and zlib.crc32(data) != crc:
+        raise ChunkError(f"chunk at offset {index.chunk_start_offset} fails its CRC check")
+    return data
+
+
+def split_records(data: bytes, channels: dict[int, Channel], schemas: dict[int, Schema]) -> list[RawMessage]:
+    """The messages of an uncompressed chunk; schema and channel records in it are added to the maps."""
+    found: list[RawMessage] = []
+    pos, end = 0, len(data)
+    while pos < end:
+        opcode, length = _RECORD.unpack_from(data, pos)
+        body = pos + _RECORD.size
+        pos = body + length
+        if pos > end:
+            raise ChunkError("a record runs past the end of its chunk")
+        if opcode == _OP_MESSAGE:
+            channel_id, sequence, log_time, publish_time = _MESSAGE.unpack_from(data, body)
+            found.append((log_time, channel_id, sequence, publish_time, data[body + _MESSAGE.size:pos]))
+        elif opcode == _OP_CHANNEL:
+            channel = Channel.read(ReadDataStream(io.BytesIO(data[body:pos])))
+            channels.setdefault(channel.id, channel)
+        elif opcode == _OP_SCHEMA:
+            schema = Schema.read(ReadDataStream(io.BytesIO(data[body:pos])))
+            schemas.setdefault(schema.id, schema)
+    return found
+
+
+def overlapping_groups(indexes: Iterable[ChunkIndex]) -> Iterator[list[ChunkIndex]]:
+    """Chunks in time order, grouped so that no message of a later group is older than one of an earlier."""
+    group: list[ChunkIndex] = []
+    group_end = -1
+    for index in sorted(indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset)):
+        if group and index.message_start_time > group_end:
+            yield group
+            group = []
+        group.append(index)
+        group_end = max(group_end, index.message_end_time)
+    if group:
+        yield group
