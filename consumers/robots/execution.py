@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as pb
 
-from producers.scenes.objects import build_object, build_support, build_table
+from producers.scenes.objects import build_floor, build_object, build_support, build_table
 from schemas import ObjectTruth
 
 from ..laser.transforms import array, homogeneous
@@ -82,6 +82,7 @@ class WorldRun:
         self.client = client
         configure(client, params.time_step_s)
         position, yaw = array(truth.pose.position), object_yaw(truth)
+        build_floor(client)
         self.table = build_table(client, params.table_centre, params.table_size)
         self.support = build_support(client, truth.object_id, position, yaw)
         self.object = build_object(client, truth.object_id, position, yaw)

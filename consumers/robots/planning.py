@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import msgspec
 import numpy as np
 
-from producers.scenes.objects import TABLE_HEIGHT, TABLE_SIZE
+from producers.scenes.laser_layout import ROBOT_BASE, TABLE_CENTRE, TABLE_SIZE
+from producers.scenes.objects import TABLE_HEIGHT
 
 from ..laser.transforms import homogeneous, inverse
 from .arm import IkSolution
@@ -33,13 +34,13 @@ class MobileParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Seeds the base's self-localisation error; each trial draws from SeedSequence([seed, trial])."""
     time_step_s: float = 1.0 / 240.0
     joint_state_hz: float = 50.0
-    start: tuple[float, float, float] = (0.0, -1.3, 0.5 * math.pi)
-    """Base pose (x, y, yaw) in the world where every trial starts."""
+    start: tuple[float, float, float] = (ROBOT_BASE[0], ROBOT_BASE[1], 0.0)
+    """Base pose (x, y, yaw) in the world where every trial starts (producers/scenes/laser_layout.py)."""
     standoffs_m: tuple[float, ...] = (0.5, 0.42, 0.58)
     bearing_step_deg: float = 15.0
     """Base poses are tried around the target in these steps, nearest the preferred bearing first."""
     max_travel_m: float = 4.0
-    table_centre: tuple[float, float] = (0.0, 0.0)
+    table_centre: tuple[float, float] = TABLE_CENTRE
     table_size: tuple[float, float] = TABLE_SIZE
     table_height: float = TABLE_HEIGHT
     """The room map: the table the base must not drive into and the fingers must clear
@@ -89,23 +90,18 @@ class Plan:
 
 
 def base_candidates(grasp_world: np.ndarray, params: MobileParams) -> list[tuple[float, float, float]]:
-    """Base poses around the target, facing it, the preferred first: behind the approach direction
-    (or towards the start when the approach is near vertical), at the paper's ~50 cm."""
+    """Base poses to try, the start pose first (no driving), then poses around the target facing it
+    at the paper's ~50 cm and the other standoffs, nearest the start first."""
     target = grasp_world[:3, 3]
-    approach = grasp_world[:3, 2]
-    if math.hypot(approach[0], approach[1]) > 0.3:
-        bearing = math.atan2(-approach[1], -approach[0])
-    else:
-        bearing = math.atan2(params.start[1] - target[1], params.start[0] - target[0])
     steps = int(round(180.0 / params.bearing_step_deg))
-    offsets = sorted((k * params.bearing_step_deg for k in range(-steps + 1, steps + 1)), key=lambda a: (abs(a), a))
-    poses = []
-    for offset in offsets:
+    ring = []
+    for k in range(-steps + 1, steps + 1):
+        bearing = math.radians(k * params.bearing_step_deg)
         for standoff in params.standoffs_m:
-            b = bearing + math.radians(offset)
-            x, y = target[0] + standoff * math.cos(b), target[1] + standoff * math.sin(b)
-            poses.append((x, y, math.atan2(target[1] - y, target[0] - x)))
-    return poses
+            x, y = target[0] + standoff * math.cos(bearing), target[1] + standoff * math.sin(bearing)
+            ring.append((x, y, math.atan2(target[1] - y, target[0] - x)))
+    ring.sort(key=lambda b: (round(math.hypot(b[0] - params.start[0], b[1] - params.start[1]), 9), b))
+    return [tuple(params.start), *ring]
 
 
 def clear_of_table(base: Sequence[float], params: MobileParams) -> bool:
