@@ -1,0 +1,64 @@
+"""Running an experiment end to end: record a scenario over zenoh, replay it, read its results.
+
+Shared by ``eventlog experiment teach``, ``eventlog experiment laser`` and ``eventlog demo``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from schemas import Event
+
+from .consumer_setup import specs_for
+from .console import err
+from .errors import EventlogError
+from .log_reader import LogReader
+from .replay import replay_file
+from .scenario import SessionReport, record_session
+from .scenarios import ScenarioArgs, scenario_events
+
+
+@dataclass(frozen=True)
+class ExperimentRun:
+    """Where a run's files went, and how the recording went."""
+
+    recording: Path
+    results: Path
+    report: SessionReport
+
+    def results_of(self, topic: str) -> Iterator[Event]:
+        """The derived events on ``topic``, in log order."""
+        with LogReader(self.results) as reader:
+            for _, event in reader.events([topic]):
+                yield event
+
+
+def output_directory(path: Path | None, default: str) -> Path:
+    """The experiment's output directory, created when missing."""
+    directory = path or Path(default)
+    if directory.exists() and not directory.is_dir():
+        raise EventlogError(f"{directory}: exists and is not a directory")
+    directory.mkdir(parents=True, exist_ok=True)
+    return directory
+
+
+def record_and_replay(args: ScenarioArgs, directory: Path, name: str,
+                      settings: dict[str, dict[str, object]] | None = None) -> ExperimentRun:
+    """Record ``args`` into ``directory/name.mcap`` over zenoh, then replay it into ``name.results.mcap``."""
+    args.check()
+    recording, results = directory / f"{name}.mcap", directory / f"{name}.results.mcap"
+    err.print(f"recording {args.scenario} (seed {args.seed}) over zenoh into {recording}")
+    partial = recording.with_name(f".{recording.name}.partial")
+    partial.unlink(missing_ok=True)
+    report = record_session(scenario_events(args), partial, scenario=args.scenario, seed=args.seed,
+                            extra=args.metadata())
+    partial.replace(recording)
+    if report.producer_error:
+        raise EventlogError(f"a producer failed ({report.producer_error}); what it made is in {recording}")
+    with LogReader(recording) as reader:
+        topics = [c.topic for c in reader.contents.channels.values()]
+    err.print(f"replaying {recording} through the consumers into {results}")
+    replay_file(recording, results, specs_for(None, settings or {}, topics), force=True)
+    return ExperimentRun(recording, results, report)
