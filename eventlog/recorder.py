@@ -69,11 +69,6 @@ class _Sample(msgspec.Struct, array_like=True):
     received_ns: int
 
 
-class _HeaderOnly(msgspec.Struct):
-    header: Header
-
-
-_header_decoder = msgspec.json.Decoder(_HeaderOnly)
 _STATS_BOUND = len(msgspec.json.encode({f.name: -2**63 for f in fields(TopicStats)})) + 256
 """The most bytes one topic's stats take in the ``recording`` metadata (every number at 20 digits, a schema name)."""
 RESERVE_SLACK = 4096
@@ -161,7 +156,7 @@ class Recorder:
                         self._queued_bytes -= sum(len(s.payload) for s in batch)
                     self._taken += len(batch)
                     self._progress.put(str(self._taken).encode())
-                if time.monotonic() - last_flush >= FLUSH_SECONDS or (batch and not self._queue):
+                if time.monotonic() - last_flush >= FLUSH_SECONDS:
                     self._writer.flush()
                     last_flush = time.monotonic()
                 if done:
@@ -209,8 +204,7 @@ class Recorder:
             self._write_invalid(sample, stats, reason)
             return
         try:
-            decode(sample.schema, sample.payload)
-            header = _header_decoder.decode(sample.payload).header
+            header = decode(sample.schema, sample.payload).header
         except msgspec.DecodeError as e:
             self._write_invalid(sample, stats, str(e))
             return
