@@ -304,6 +304,25 @@ from .train import train_app  # noqa: E402  (train finddd: the teach lapel model
 
 app.add_typer(train_app, name="train")
 
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks; each prints JSON with the machine and versions.")
+app.add_typer(bench_app, name="bench")
+
+
+@bench_app.command("record")
+def bench_record(
+    small: Annotated[int, typer.Option(help="Small events (laser samples, ~100 B of JSON).")] = 100_000,
+    frames: Annotated[int, typer.Option(help="640x480 16-bit depth frames.")] = 150,
+    repeat: Annotated[int, typer.Option(help="Runs of each side; the fastest counts.")] = 3,
+    seed: Annotated[int, typer.Option(help="Seed of the synthetic payloads.")] = 0,
+) -> None:
+    """Recording throughput over zenoh loopback beside writing the same payloads with mcap.Writer."""
+    from .bench import print_report
+    from .bench.record import run
+
+    if min(small, frames, repeat) < 1:
+        raise EventlogError("--small, --frames and --repeat must be >= 1")
+    print_report("record", run(small, frames, seed, repeat))
+
 GoldenNames = Annotated[Optional[list[str]], typer.Argument(help="Golden names (default: all).")]
 
 

@@ -1,0 +1,190 @@
+"""``eventlog bench record``: recording throughput over zenoh loopback beside plain ``mcap.Writer``.
+
+Two workloads: small events (laser samples, about 100 B of JSON each) and Kinect depth frames
+(640x480 16UC1 of a smooth table-and-shirt surface with the Kinect's noise and quantisation).
+The recorder is a real ``eventlog record`` process listening on a free loopback port; this process
+publishes pre-encoded payloads into it as fast as zenoh takes them and stops it with SIGTERM once it
+reports every sample taken. The same payloads are then written straight with ``mcap.Writer``
+(same chunk size, compression and indexes); ``ratio`` is recorder throughput over that.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.writer import CompressionType, IndexType, Writer
+
+from schemas import Event, Header, LaserSample, RawImage, topics
+
+from ..bus import EventPublisher, free_endpoint, open_session
+from ..codec import encode
+from ..errors import EventlogError
+from ..log_reader import LogReader
+from ..log_writer import CHUNK_BYTES, _schema_bytes
+from ..scenario import FlowControl, _wait_until_connected
+from . import throughput
+
+GOALS = {"small_events": 0.3, "depth_frames": 0.7}
+"""Recorder throughput over plain mcap.Writer throughput each workload should reach."""
+WIDTH, HEIGHT = 640, 480
+LASER_PERIOD_NS = 1_000_000
+DEPTH_PERIOD_NS = 33_333_333
+"""Kinect v1 depth at 30 Hz (Khoshelham & Elberink 2012)."""
+STOP_TIMEOUT_S = 60.0
+
+
+@dataclass(frozen=True)
+class Workload:
+    """Encoded events of one type on one topic, ready to publish or write."""
+
+    name: str
+    topic: str
+    event_type: type[Event]
+    payloads: list[bytes]
+    stamps: list[int]
+
+    @property
+    def schema(self) -> str:
+        return self.event_type.__schema__
+
+    @property
+    def payload_bytes(self) -> int:
+        return sum(map(len, self.payloads))
+
+
+def small_events(count: int, seed: int) -> Workload:
+    """``count`` laser samples at 1 kHz, each about 100 B of JSON."""
+    rng = np.random.default_rng(seed)
+    pan, tilt, rng_m = rng.uniform(-1, 1, count), rng.uniform(-0.5, 0.5, count), rng.uniform(0.3, 5.0, count)
+    stamps = [i * LASER_PERIOD_NS for i in range(count)]
+    payloads = [encode(LaserSample(header=Header(seq=i, stamp_ns=stamps[i], frame_id="laser"),
+                                   pan_rad=round(float(pan[i]), 5), tilt_rad=round(float(tilt[i]), 5),
+                                   range_m=round(float(rng_m[i]), 3))) for i in range(count)]
+    return Workload("small_events", topics.LASER_SAMPLE, LaserSample, payloads, stamps)
+
+
+def depth_surface(rng: np.random.Generator) -> np.ndarray:
+    """Camera depth (m) of a table 1 m below the Kinect with a crumpled shirt on it: smooth, with folds."""
+    v, u = np.mgrid[0:HEIGHT, 0:WIDTH].astype(np.float64)
+    z = 1.0 + 0.02 * (v - HEIGHT / 2) / HEIGHT + 0.01 * (u - WIDTH / 2) / WIDTH
+    cu, cv = WIDTH / 2 + rng.uniform(-40, 40), HEIGHT / 2 + rng.uniform(-30, 30)
+    shirt = ((u - cu) / 220) ** 2 + ((v - cv) / 170) ** 2 < 1
+    folds = 0.012 * np.sin(u / rng.uniform(25, 45) + v / rng.uniform(60, 90)) ** 2
+    bumps = sum(rng.uniform(0.01, 0.04) * np.exp(-((u - rng.uniform(cu - 180, cu + 180)) ** 2 +
+                                                    (v - rng.uniform(cv - 140, cv + 140)) ** 2) / rng.uniform(800, 4000))
+                for _ in range(8))
+    return np.where(shirt, z - 0.01 - folds - bumps, z)
+
+
+def kinect_depth(surface: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One 16UC1 frame (mm) of ``surface`` as a Kinect v1 sees it: axial noise, quantisation, holes."""
+    sigma = 0.0012 + 0.0019 * (surface - 0.4) ** 2  # Nguyen, Izadi & Lovell 2012
+    z = surface + rng.standard_normal(surface.shape) * sigma
+    step = 2.9e-3 * z ** 2  # 1/8-pixel disparity steps (Khoshelham & Elberink 2012)
+    z = np.round(z / step) * step
+    gy, gx = np.gradient(surface)
+    edges = np.hypot(gx, gy) > 2e-3  # occlusion shadows beside depth edges
+    holes = edges & (rng.random(surface.shape) < 0.5)
+    return np.where(holes, 0, np.round(z * 1000)).astype(np.uint16)
+
+
+def depth_frames(count: int, seed: int) -> Workload:
+    """``count`` Kinect depth frames at 30 Hz of one scene, each with its own noise."""
+    rng = np.random.default_rng(seed)
+    surface = depth_surface(rng)
+    stamps = [i * DEPTH_PERIOD_NS for i in range(count)]
+    payloads = [encode(RawImage(header=Header(seq=i, stamp_ns=stamps[i], frame_id="kinect"), width=WIDTH,
+                                height=HEIGHT, encoding="16UC1", step=2 * WIDTH,
+                                data=kinect_depth(surface, rng).tobytes())) for i in range(count)]
+    return Workload("depth_frames", topics.KINECT_DEPTH, RawImage, payloads, stamps)
+
+
+def recorder_command(*args: str | Path) -> list[str]:
+    """The installed ``eventlog`` command (beside this interpreter) with ``args``."""
+    return [str(Path(sys.executable).with_name("eventlog")), *map(str, args)]
+
+
+def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
+    """Publish the workload into an ``eventlog record`` process; time it until every sample is taken."""
+    endpoint = free_endpoint()
+    recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint),
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        recorder.stderr.readline()  # "recording ... (Ctrl-C to stop)": listening and subscribed
+        session = open_session([], [endpoint])
+        try:
+            flow = FlowControl(session, window=0)
+            publisher = EventPublisher(session)
+            _wait_until_connected(session)
+            start = time.perf_counter()
+            for payload in workload.payloads:
+                publisher.publish_bytes(workload.topic, payload, workload.schema)
+            flow.wait(len(workload.payloads), timeout_s=STOP_TIMEOUT_S)
+            taken = time.perf_counter()
+            recorder.send_signal(signal.SIGTERM)
+            recorder.wait(STOP_TIMEOUT_S)
+            closed = time.perf_counter()
+            publisher.close()
+            flow.close()
+        finally:
+            session.close()
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+    if recorder.returncode != 0:
+        raise EventlogError(f"the recorder failed: {recorder.stderr.read().strip()}")
+    with LogReader(output) as reader:
+        recorded = reader.contents.statistics.message_count
+    return {**throughput(len(workload.payloads), workload.payload_bytes, taken - start),
+            "seconds_until_closed": round(closed - start, 4), "recorded_messages": recorded,
+            "file_bytes": output.stat().st_size}
+
+
+def write_with_mcap(workload: Workload, output: Path) -> dict[str, Any]:
+    """Write the workload straight with ``mcap.Writer`` (the recorder's chunking, compression, indexes)."""
+    start = time.perf_counter()
+    with open(output, "wb") as f:
+        writer = Writer(f, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD, index_types=IndexType.ALL,
+                        use_chunking=True, use_statistics=True, use_summary_offsets=True, enable_crcs=True)
+        writer.start()
+        schema = writer.register_schema(workload.schema, "jsonschema", _schema_bytes(workload.event_type))
+        channel = writer.register_channel(workload.topic, "json", schema)
+        for seq, (payload, stamp) in enumerate(zip(workload.payloads, workload.stamps)):
+            writer.add_message(channel, stamp, payload, stamp, seq)
+        writer.finish()
+    seconds = time.perf_counter() - start
+    return {**throughput(len(workload.payloads), workload.payload_bytes, seconds), "file_bytes": output.stat().st_size}
+
+
+def best(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run with the highest throughput (the least disturbed by the rest of the machine)."""
+    return max(runs, key=lambda r: r["messages_per_s"])
+
+
+def compare(workload: Workload, workdir: Path, repeat: int = 1) -> dict[str, Any]:
+    """Recorder and plain writer on one workload (best of ``repeat`` each), and their throughput ratio."""
+    recorded = best([record_over_zenoh(workload, workdir / f"{workload.name}-recorded-{i}.mcap")
+                     for i in range(repeat)])
+    written = best([write_with_mcap(workload, workdir / f"{workload.name}-mcap-{i}.mcap") for i in range(repeat)])
+    ratio = round(recorded["messages_per_s"] / written["messages_per_s"], 3)
+    return {"messages": len(workload.payloads), "payload_bytes": workload.payload_bytes,
+            "mean_message_bytes": round(workload.payload_bytes / len(workload.payloads), 1),
+            "recorder": recorded, "mcap_writer": written, "ratio": ratio, "goal": GOALS[workload.name],
+            "meets_goal": ratio >= GOALS[workload.name]}
+
+
+def run(small: int, frames: int, seed: int = 0, repeat: int = 1) -> dict[str, Any]:
+    """Both workloads; the results ``eventlog bench record`` prints."""
+    workloads = [small_events(small, seed), depth_frames(frames, seed)]
+    with tempfile.TemporaryDirectory(prefix="eventlog-bench-") as tmp:
+        return {"seed": seed, "repeat": repeat,
+                "results": {w.name: compare(w, Path(tmp), repeat) for w in workloads}}
