@@ -38,12 +38,19 @@ def fuse_depth(frames: Sequence[np.ndarray]) -> np.ndarray:
     return fused
 
 
-def collar_descriptors(depth: np.ndarray, intr: Intrinsics, box: Box, params: FindddParams) -> np.ndarray:
-    """FINDDD descriptors (D, h, w) of the box pixels, computed on the box plus the margin the
-    descriptors depend on (depth outside the image counts as missing)."""
+def with_margin(box: Box, margin: int, width: int, height: int) -> Box:
+    """The box grown by ``margin`` pixels on every side, within the image."""
     u0, v0, u1, v1 = box
-    m = params.margin
-    h, w = depth.shape
-    cu0, cv0, cu1, cv1 = max(u0 - m, 0), max(v0 - m, 0), min(u1 + m, w), min(v1 + m, h)
+    return max(u0 - margin, 0), max(v0 - margin, 0), min(u1 + margin, width), min(v1 + margin, height)
+
+
+def collar_descriptors(depth: np.ndarray, intr: Intrinsics, box: Box, params: FindddParams,
+                       origin: tuple[int, int] = (0, 0)) -> np.ndarray:
+    """FINDDD descriptors (D, h, w) of the box pixels, computed on the box plus the margin the
+    descriptors depend on (depth outside the image counts as missing). ``depth`` may be a crop of
+    the image whose top-left pixel is ``origin`` (u, v); ``box`` is in image pixels."""
+    ou, ov = origin
+    u0, v0, u1, v1 = box[0] - ou, box[1] - ov, box[2] - ou, box[3] - ov
+    cu0, cv0, cu1, cv1 = with_margin((u0, v0, u1, v1), params.margin, depth.shape[1], depth.shape[0])
     crop = depth[cv0:cv1, cu0:cu1]
-    return finddd(crop, intr.shifted(cu0, cv0), params, (u0 - cu0, v0 - cv0, u1 - cu0, v1 - cv0))
+    return finddd(crop, intr.shifted(cu0 + ou, cv0 + ov), params, (u0 - cu0, v0 - cv0, u1 - cu0, v1 - cv0))

@@ -13,7 +13,7 @@ from schemas.teach import LAPEL_SCORES, LapelScores
 from ..base import Output
 from .camera import InputError, depth_metres
 from .camera_state import CameraState
-from .collar import clip_box, collar_descriptors, fuse_depth
+from .collar import clip_box, collar_descriptors, fuse_depth, with_margin
 from .lapel_model import LapelModel, ModelError, decode_lapel_model, lapel_probability, model_sha256
 from .skips import TeachConsumer
 
@@ -112,16 +112,19 @@ class LapelScorer(TeachConsumer):
         if self.camera.intrinsics is None:
             return [self.skip(topics.KINECT_CALIBRATION, "no camera calibration before the trial's depth", stamp_ns)]
         assert self.box is not None
-        depth = fuse_depth(self.frames)
+        height, width = self.frames[0].shape
         try:
-            box = clip_box(self.box, depth.shape[1], depth.shape[0])
+            box = clip_box(self.box, width, height)
         except InputError as e:
             return [self.skip(topics.COLLAR_BOX, str(e), stamp_ns)]
+        cu0, cv0, cu1, cv1 = with_margin(box, self.model.finddd.margin, width, height)
+        depth = fuse_depth([f[cv0:cv1, cu0:cu1] for f in self.frames])
         u0, v0, u1, v1 = box
-        region = depth[v0:v1, u0:u1]
+        region = depth[v0 - cv0:v1 - cv0, u0 - cu0:u1 - cu0]
         if not np.any(region > 0):
             return [self.skip(topics.KINECT_DEPTH, f"no valid depth inside the collar box {box}", stamp_ns)]
-        scores = lapel_probability(self.model, collar_descriptors(depth, self.camera.intrinsics, box, self.model.finddd))
+        descriptors = collar_descriptors(depth, self.camera.intrinsics, box, self.model.finddd, (cu0, cv0))
+        scores = lapel_probability(self.model, descriptors)
         scores[region <= 0] = 0.0
         event = LapelScores(
             header=self.header(LAPEL_SCORES, stamp_ns, self.frame_id), trial=self.trial, u0=u0, v0=v0,

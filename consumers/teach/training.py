@@ -1,10 +1,15 @@
 """Training pixels for the lapel model, from labelled recordings (the truth topic ShirtTruth).
 
-Labels per pixel come from the truth geometry: inside the TRUE collar box, a pixel lies on the
-lapel when its fused depth stands at least ``raise_m`` above the shirt surface of the box,
-the ``surface_percentile`` of the box's valid depths (the folded collar is the raised fabric;
-the surface is the shirt body around and inside the collar). Pixels of the box outside that are
-negatives; pixels without depth are left out.
+Labels per pixel come from the truth geometry. Inside the TRUE collar box, a pixel lies on the
+lapel when both
+- its fused depth stands at least ``raise_m`` above the shirt surface of the box, the
+  ``surface_percentile`` of the box's valid depths (the collar is the raised, folded fabric; the
+  surface is the shirt body round and inside it), and
+- it lies in front of the neck: its surface point, back-projected through the camera and taken
+  into the shirt frame of ShirtTruth (origin at the neck centre, +x towards the back of the
+  neck), has x below ``front_m`` (the lapels are the collar leaves folding down towards the
+  placket, not the band standing at the back of the neck).
+Every other box pixel with depth is a negative; pixels without depth are left out.
 """
 
 from __future__ import annotations
@@ -14,19 +19,21 @@ from collections.abc import Iterable, Iterator
 import msgspec
 import numpy as np
 
-from schemas import CameraCalibration, Event, RawImage, ShirtTruth, TrialStart, topics
+from schemas import Event, RawImage, ShirtTruth, TrialStart, topics
 
-from .camera import InputError, Intrinsics, depth_metres
+from .camera import InputError, Intrinsics, Rigid, depth_metres, rotation_matrix, vector
+from .camera_state import CAMERA_TOPICS, CameraState
 from .collar import Box, collar_descriptors, fuse_depth
 from .finddd import FindddParams
 from .lapel_model import LapelSample
 
-TRAINING_TOPICS = (topics.TRIAL, topics.KINECT_CALIBRATION, topics.KINECT_DEPTH, topics.TRUTH_SHIRT)
+TRAINING_TOPICS = (topics.TRIAL, *CAMERA_TOPICS, topics.KINECT_DEPTH, topics.TRUTH_SHIRT)
 
 
 class LabelParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     raise_m: float = 0.004
     surface_percentile: float = 75.0
+    front_m: float = 0.0
     max_frames: int = 3
     """Depth frames of a trial fused, as the scorer does."""
     pixels: int = 1500
@@ -35,18 +42,31 @@ class LabelParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 
     def describe(self) -> str:
         return (f"lapel = true collar box pixel at least {self.raise_m * 1000:.1f} mm above the "
-                f"{self.surface_percentile:.0f}th percentile of the box depth")
+                f"{self.surface_percentile:.0f}th percentile of the box depth, with shirt-frame x < "
+                f"{self.front_m * 1000:.0f} mm (in front of the neck centre)")
 
 
-def lapel_labels(depth: np.ndarray, params: LabelParams) -> np.ndarray:
-    """Lapel labels (h, w) of the box's fused depth: -1 no depth, 1 lapel, 0 not lapel."""
+def lapel_labels(depth: np.ndarray, front: np.ndarray, params: LabelParams) -> np.ndarray:
+    """Lapel labels (h, w) of the box's fused depth and its in-front-of-the-neck mask:
+    -1 no depth, 1 lapel, 0 not lapel."""
     valid = depth > 0
     labels = np.full(depth.shape, -1, np.int8)
     if not valid.any():
         return labels
     surface = np.percentile(depth[valid], params.surface_percentile)
-    labels[valid] = (depth[valid] <= surface - params.raise_m).astype(np.int8)
+    raised = depth <= surface - params.raise_m
+    labels[valid] = (raised & front)[valid].astype(np.int8)
     return labels
+
+
+def shirt_x(depth: np.ndarray, box: Box, intr: Intrinsics, camera: Rigid, truth: ShirtTruth) -> np.ndarray:
+    """The shirt-frame x (m) of the surface point of every box pixel (depth (h, w) of the box)."""
+    u0, v0, u1, v1 = box
+    u, v = np.meshgrid(np.arange(u0, u1, dtype=float), np.arange(v0, v1, dtype=float))
+    cam = np.stack([(u - intr.cx) * depth / intr.fx, (v - intr.cy) * depth / intr.fy, depth], axis=-1)
+    world = cam @ camera.R.T + camera.t
+    shirt = Rigid(rotation_matrix(truth.pose.orientation), vector(truth.pose.position))
+    return (world - shirt.t) @ shirt.R[:, 0]
 
 
 def truth_box(truth: ShirtTruth, width: int, height: int) -> Box | None:
@@ -56,7 +76,7 @@ def truth_box(truth: ShirtTruth, width: int, height: int) -> Box | None:
     return (u0, v0, u1, v1) if u1 > u0 and v1 > v0 else None
 
 
-def trial_sample(trial: int, frames: list[np.ndarray], intr: Intrinsics, truth: ShirtTruth,
+def trial_sample(trial: int, frames: list[np.ndarray], intr: Intrinsics, camera: Rigid, truth: ShirtTruth,
                  finddd: FindddParams, params: LabelParams) -> LapelSample | None:
     """The labelled training pixels of one trial, or None when it has none of both classes."""
     depth = fuse_depth(frames)
@@ -64,7 +84,9 @@ def trial_sample(trial: int, frames: list[np.ndarray], intr: Intrinsics, truth: 
     if box is None:
         return None
     u0, v0, u1, v1 = box
-    labels = lapel_labels(depth[v0:v1, u0:u1], params).ravel()
+    region = depth[v0:v1, u0:u1]
+    front = shirt_x(region, box, intr, camera, truth) < params.front_m
+    labels = lapel_labels(region, front, params).ravel()
     descriptors = collar_descriptors(depth, intr, box, finddd).reshape(finddd.dims, -1)
     rng = np.random.default_rng(np.random.SeedSequence([params.seed, trial]))
     chosen = []
@@ -80,16 +102,18 @@ def trial_sample(trial: int, frames: list[np.ndarray], intr: Intrinsics, truth: 
 def training_samples(events: Iterable[tuple[str, Event]], finddd: FindddParams,
                      params: LabelParams) -> Iterator[LapelSample | str]:
     """Labelled pixels of every trial of a recording's events, or a one-line reason per trial skipped."""
-    intr: Intrinsics | None = None
+    camera = CameraState()
     trial, frames, truth = -1, [], None
 
     def close() -> LapelSample | str | None:
         if trial < 0:
             return None
-        if truth is None or not frames or intr is None:
-            what = "no ShirtTruth" if truth is None else "no usable depth" if not frames else "no calibration"
+        missing = camera.missing()
+        if truth is None or not frames or missing:
+            what = "no ShirtTruth" if truth is None else "no usable depth" if not frames else missing
             return f"trial {trial}: {what}, not used for training"
-        sample = trial_sample(trial, frames, intr, truth, finddd, params)
+        assert camera.intrinsics is not None and camera.pose is not None
+        sample = trial_sample(trial, frames, camera.intrinsics, camera.pose, truth, finddd, params)
         return sample if sample is not None else f"trial {trial}: collar box has no pixels of both classes"
 
     for topic, event in events:
@@ -98,11 +122,8 @@ def training_samples(events: Iterable[tuple[str, Event]], finddd: FindddParams,
             if done is not None:
                 yield done
             trial, frames, truth = event.trial, [], None
-        elif isinstance(event, CameraCalibration):
-            try:
-                intr = Intrinsics.from_calibration(event)
-            except InputError:
-                intr = None
+        elif topic in CAMERA_TOPICS:
+            camera.take(event)
         elif isinstance(event, RawImage) and topic == topics.KINECT_DEPTH and len(frames) < params.max_frames:
             try:
                 depth = depth_metres(event)
