@@ -50,7 +50,9 @@ class ConsumerGraph:
         """End the stream: each consumer in order finishes, and what it derives flows downstream."""
         derived: list[Output] = []
         for c in self.consumers:
-            self._route(_checked(c, c.finish()), derived)
+            outputs = _checked(c, c.finish())
+            derived.extend(outputs)
+            self._route(outputs, derived)
         return derived
 
     def _route(self, pending: Iterable[Output], derived: list[Output]) -> None:

@@ -361,6 +361,26 @@ def golden_update(
         out.print(f"{golden.name}: {golden.recording} -> {golden.expected}")
 
 
+experiment_app = typer.Typer(no_args_is_help=True, help="The papers' experiments, end to end.")
+app.add_typer(experiment_app, name="experiment")
+
+
+@experiment_app.command("teach")
+def experiment_teach(
+    trials: Annotated[int, typer.Option(help="Trials (the paper has 50).")] = 50,
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    buttons: Annotated[int, typer.Option(help="Shirt buttons closed, 1 or 2.")] = 2,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+) -> None:
+    """Teaching grasps: record, replay, and print baseline vs VAR beside the paper's tables."""
+    from .experiment import output_directory
+    from .experiment_teach import run as run_teach
+
+    directory = output_directory(output, f"teach-experiment-seed{seed}-b{buttons}")
+    run_teach(trials, seed, buttons, directory)
+    out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png")
+
+
 def main() -> None:
     """Entry point: run the app, turning every error into one line on stderr."""
     try:

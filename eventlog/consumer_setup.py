@@ -11,6 +11,8 @@ import msgspec
 
 from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError
 
+from schemas import topics
+
 from .errors import EventlogError
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -75,10 +77,13 @@ def known() -> str:
     return "known: " + ", ".join(sorted(CONSUMERS)) if CONSUMERS else "none are registered"
 
 
-def default_consumers(topics: set[str]) -> list[str]:
-    """Every consumer fed, directly or through others, by at least one of ``topics``."""
+def default_consumers(available: set[str]) -> list[str]:
+    """Every consumer fed, directly or through others, by at least one of the ``available`` topics.
+
+    Trial markers, which every scenario carries, do not on their own pull a consumer in.
+    """
     chosen: list[str] = []
-    reachable = set(topics)
+    reachable = set(available) - {topics.TRIAL}
     grew = True
     while grew:
         grew = False
