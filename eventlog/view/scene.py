@@ -44,19 +44,27 @@ class Scene:
         self.logged: Counter[str] = Counter()
         """Timed rows sent per entity with ``log`` (clears included, static rows not)."""
         self._states: dict[type, Any] = {}
+        self._clock_moved = True
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     def at(self, stamp_ns: int, trial: int | None) -> None:
-        """Put the timelines at this stamp and trial for what is logged next."""
+        """Put the timelines at this stamp and trial for what is logged next.
+
+        The recording stream's clock is only moved when something is logged, since most high-rate rows go
+        into batched columns that carry their own times.
+        """
         self.stamp_ns, self.trial = stamp_ns, trial
-        self.rec.set_time(SIM_TIME, duration=np.timedelta64(stamp_ns, "ns"))
-        if trial is None:
-            self.rec.disable_timeline(TRIAL)
-        else:
-            self.rec.set_time(TRIAL, sequence=trial)
+        self._clock_moved = True
 
     def log(self, entity: str, *archetypes: Any, static: bool = False) -> None:
         """Log archetypes on an entity at the current time (or statically)."""
+        if self._clock_moved and not static:
+            self.rec.set_time(SIM_TIME, duration=np.timedelta64(self.stamp_ns, "ns"))
+            if self.trial is None:
+                self.rec.disable_timeline(TRIAL)
+            else:
+                self.rec.set_time(TRIAL, sequence=self.trial)
+            self._clock_moved = False
         self.rec.log(entity, *archetypes, static=static)
         if not static:
             self.logged[entity] += 1

@@ -1,0 +1,67 @@
+"""``eventlog view`` robots: the mobile manipulator rebuilt in pybullet from its joint states."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import ChunkStore, RrdReader
+
+from consumers.robots.execution import NAMES, ROBOT_FRAME
+from consumers.robots.manipulator import ARM_FORWARD, PLATFORM_HALF, SPEC
+from eventlog.log_writer import LogWriter
+from eventlog.view import convert
+from schemas import JointState, Pose, RobotCommand, Vector3, topics
+from tests.view_logs import header
+
+ROBOT = "mobile_manipulator"
+BASES = [(0.0, 0.0, 0.0), (0.5, -0.2, math.pi / 2), (1.0, 0.3, -0.4)]
+ROOT = f"/world/robots/{ROBOT}"
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory: pytest.TempPathFactory) -> ChunkStore:
+    folder = tmp_path_factory.mktemp("robot")
+    with LogWriter(folder / "robot.mcap") as w:
+        for i, base in enumerate(BASES):
+            stamp = (i + 1) * 10**8
+            q = [*base, *SPEC.home, 0.02, 0.02]
+            w.write(topics.MOBILE_JOINTS, JointState(header=header(i, stamp, "world"), robot=ROBOT, names=list(NAMES),
+                                                     position=q, velocity=[0.0] * len(q), effort=[0.0] * len(q)))
+            w.write(topics.MOBILE_COMMAND, RobotCommand(header=header(i, stamp, ROBOT_FRAME), robot=ROBOT,
+                                                        kind="move_to", trial=0, target=Pose(Vector3(0.4, 0.0, 0.1))))
+        w.write(topics.MOBILE_COMMAND, RobotCommand(header=header(9, 4 * 10**8), robot=ROBOT, kind="close_gripper",
+                                                    trial=0, value=5.0))
+    convert([folder / "robot.mcap"], folder / "robot.rrd")
+    return RrdReader(folder / "robot.rrd").stream().collect()
+
+
+def translations(store: ChunkStore, entity: str) -> np.ndarray:
+    column = store.reader(index="sim_time", contents=entity).to_arrow_table().column(f"{entity}:Transform3D:translation")
+    return np.array([row[0] for row in column.to_pylist()])
+
+
+def test_every_link_has_a_shape_and_a_frame_per_joint_state(store: ChunkStore) -> None:
+    for link in ("base", *SPEC.joint_names):
+        assert len(translations(store, f"{ROOT}/links/{link}")) == len(BASES)
+    shapes = store.reader(index=None, contents=f"{ROOT}/links/**").to_arrow_table()
+    assert sum(1 for c in shapes.column_names if c.endswith(("Boxes3D:half_sizes", "Cylinders3D:lengths"))) == \
+        1 + len(SPEC.joint_names)
+
+
+def test_the_platform_follows_the_base_joints(store: ChunkStore) -> None:
+    centres = translations(store, f"{ROOT}/links/base")
+    expected = [[x - ARM_FORWARD * math.cos(yaw), y - ARM_FORWARD * math.sin(yaw), PLATFORM_HALF[2]]
+                for x, y, yaw in BASES]
+    assert centres == pytest.approx(np.array(expected), abs=1e-6)
+
+
+def test_targets_in_the_robot_frame_hang_under_it(store: ChunkStore) -> None:
+    frame = translations(store, f"{ROOT}/{ROBOT_FRAME}")
+    assert frame[:, :2] == pytest.approx(np.array([b[:2] for b in BASES]), abs=1e-6)
+    target = translations(store, f"{ROOT}/{ROBOT_FRAME}/target_{ROBOT}")
+    assert target == pytest.approx(np.array([[0.4, 0.0, 0.1]] * len(BASES)))
+    gripper = store.reader(index="sim_time", contents=f"/plots/robots/{ROBOT}/gripper_closed").to_arrow_table()
+    assert gripper.column(f"/plots/robots/{ROBOT}/gripper_closed:Scalars:scalars").to_pylist() == [[1.0]]
