@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 from rerun.chunk import RrdReader
 
+from eventlog.cli import main
+
 from tests.view_logs import write_session
 
 
@@ -38,9 +40,15 @@ def test_headless_view_writes_the_recording_beside_the_input(session: Path) -> N
     (["view", "{session}", "-o", "{tmp}/no/dir/x.rrd"], "no such directory"),
     (["view", "{session}", "-o", "{out}", "--spawn"], "--spawn: "),
 ])
-def test_bad_input_is_one_line_and_exit_2(session: Path, tmp_path: Path, args: list[str], message: str) -> None:
+def test_bad_input_is_one_line_and_exit_2(session: Path, tmp_path: Path, args: list[str], message: str,
+                                          monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     values = {"missing": str(tmp_path / "missing.mcap"), "session": str(session), "out": str(tmp_path / "out.rrd"),
               "tmp": str(tmp_path)}
-    done = eventlog(*(a.format(**values) for a in args))
-    assert done.returncode == 2
-    assert done.stderr.startswith("eventlog: ") and message in done.stderr and done.stderr.count("\n") == 1
+    monkeypatch.setattr(sys, "argv", ["eventlog", *(a.format(**values) for a in args)])
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(SystemExit) as exit_:
+        main()
+    stderr = capsys.readouterr().err
+    assert exit_.value.code == 2
+    assert stderr.startswith("eventlog: ") and message in stderr and stderr.count("\n") == 1
