@@ -152,9 +152,11 @@ class Recorder:
                                                  "message before it")
                         return
                 if batch:
+                    written, taken = sum(len(s.payload) for s in batch), len(batch)
+                    batch.clear()  # free the payloads before the queue may take as many again
                     with self._lock:  # the batch counts against the bound until it is written
-                        self._queued_bytes -= sum(len(s.payload) for s in batch)
-                    self._taken += len(batch)
+                        self._queued_bytes -= written
+                    self._taken += taken
                     self._progress.put(str(self._taken).encode())
                 if time.monotonic() - last_flush >= FLUSH_SECONDS:
                     self._writer.flush()
