@@ -95,7 +95,7 @@ class LaserGraspResult(Event, kw_only=True):
 
 
 class ObjectSuccess(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    """Grasp outcomes of one object; ``failures`` counts the failure reasons."""
+    """Grasp outcomes of one object; ``failures`` counts the failures by kind (reason up to its colon)."""
 
     object_id: str
     trials: int

@@ -37,7 +37,7 @@ class InstructionParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True)
     min_planarity: float = 0.02
     """Second over first singular value of the kept spots below which they are collinear."""
     min_start_end_m: float = 0.01
-    min_region_area_m2: float = 0.3e-4
+    min_region_area_m2: float = 0.15e-4
 
 
 @dataclass(frozen=True)

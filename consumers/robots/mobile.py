@@ -82,7 +82,7 @@ class MobileGrasp(Consumer):
     def _run(self, grasp: LaserGrasp) -> list[Output]:
         t0 = grasp.header.stamp_ns
         if not grasp.found:
-            return [self._result(grasp, Outcome(reason=f"no grasp instruction: {grasp.reason}", stage="instruction"),
+            return [self._result(grasp, Outcome(reason=grasp.reason, stage="instruction"),
                                  Plan(False), t0)]
         if self._world_from_laser is None:
             return [self._result(grasp, Outcome(reason="the pan-tilt pose is unknown (no laser pose event)",
