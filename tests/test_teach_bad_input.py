@@ -10,7 +10,7 @@ from consumers import ConsumerGraph
 from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation,
                              VarGrasp)
 from consumers.teach.lapel_model import decode_lapel_model
-from schemas import RawImage, topics
+from schemas import RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
 from tests.test_teach_chain import Events, finished, model, of, run, session, setup_events, trial_events  # noqa: F401
 
@@ -106,3 +106,12 @@ def test_too_few_trials_for_the_split_are_reported_and_counted(model: bytes) -> 
     assert evaluation.skipped == {"teach.lapel": 1, "teach.teleop": 1, "teach.var": 1}
     assert "no VAR model" in evaluation.reason
     assert [s.source for s in evaluation.summaries] == ["baseline"] and evaluation.summaries[0].trials == 2
+
+
+def test_trials_of_another_scenario_are_left_alone(model: bytes) -> None:
+    events = [(t, msgspec.structs.replace(e, scenario="laser") if isinstance(e, TrialStart) else e)
+              for t, e in session(2, seed=13)]
+    derived = run(graph(model), events)
+    derived += finished(VarGrasp(), events + derived)
+    derived += finished(TeachEvaluator(), events + derived)
+    assert derived == []

@@ -89,6 +89,8 @@ class TeachEvaluator(TeachConsumer):
         return ()
 
     def finish(self) -> Iterable[Output]:
+        if not self.teach_trials:
+            return ()
         users = self.grasps["user"]
         trials = sorted(t for t in users if t in self.truth and t in self.rows)
         missing = self.camera.missing()

@@ -90,11 +90,14 @@ def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2, step: 
     dv = np.zeros_like(pts)
     du[:, s:-s] = pts[:, 2 * s:] - pts[:, : -2 * s]
     dv[s:-s] = pts[2 * s:] - pts[: -2 * s]
-    n = np.cross(dv, du)
+    n = np.empty_like(pts)
+    n[..., 0] = dv[..., 1] * du[..., 2] - dv[..., 2] * du[..., 1]
+    n[..., 1] = dv[..., 2] * du[..., 0] - dv[..., 0] * du[..., 2]
+    n[..., 2] = dv[..., 0] * du[..., 1] - dv[..., 1] * du[..., 0]
     ok = np.zeros((h, w), bool)
     ok[s:-s, s:-s] = (valid[s:-s, s:-s] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s]
                       & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
-    norm = np.linalg.norm(n, axis=2)
+    norm = np.sqrt(np.einsum("ijk,ijk->ij", n, n))
     ok &= norm > 0
     n /= np.where(ok, norm, 1.0)[..., None]
     n[n[..., 2] > 0] *= -1.0
@@ -107,7 +110,7 @@ def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spac
     cos(n, c) - cos(spacing) (falling to 0 at that distance), normalised to sum 1 over the
     bins; invalid pixels vote nothing."""
     h, w = valid.shape
-    cos = centres @ normals.reshape(-1, 3).T
+    cos = centres @ np.ascontiguousarray(normals.transpose(2, 0, 1)).reshape(3, h * w)
     cos -= np.float32(np.cos(spacing))
     np.maximum(cos, 0.0, out=cos)
     total = cos.sum(axis=0)

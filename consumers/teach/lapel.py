@@ -68,6 +68,8 @@ class LapelScorer(TeachConsumer):
         if isinstance(event, CameraCalibration):
             error = self.camera.take(event)
             return [self.skip(topic, error, event.header.stamp_ns)] if error else ()
+        if self.trial < 0:
+            return ()
         if isinstance(event, RawImage):
             return self._on_depth(topic, event)
         if isinstance(event, CollarBox):

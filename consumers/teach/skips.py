@@ -28,10 +28,13 @@ class TeachConsumer(Consumer):
         super().__init__(params, files)
         self.trial = -1
         self.trial_stamp_ns = 0
+        self.teach_trials = 0
 
     def start_trial(self, event: TrialStart) -> None:
-        """Remember which trial the following events belong to."""
-        self.trial = event.trial
+        """Remember which trial the following events belong to; -1 for a trial of another
+        scenario, whose events the teach consumers leave alone."""
+        self.trial = event.trial if event.scenario == "teach" else -1
+        self.teach_trials += event.scenario == "teach"
         self.trial_stamp_ns = event.header.stamp_ns
 
     def skip(self, topic: str, reason: str, stamp_ns: int, trial: int | None = None) -> Output:

@@ -80,6 +80,8 @@ class Teleoperation(TeachConsumer):
                 self.leap = Rigid.from_transform(event)
             except InputError as e:
                 return [self.skip(topic, str(e), stamp)]
+        elif self.trial < 0:
+            return ()
         elif isinstance(event, GraspPoint):
             if event.trial == self.trial and event.found:
                 self.proposal = event

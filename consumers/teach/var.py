@@ -139,6 +139,8 @@ class VarGrasp(TeachConsumer):
         return ()
 
     def finish(self) -> Iterable[Output]:
+        if not self.teach_trials:
+            return ()
         stamp = self.last_stamp
         usable = sorted(set(self.rows) & set(self.labels))
         out: list[Output] = [self.skip(USER_GRASP if t in self.rows else GRASP_FEATURES,
