@@ -31,7 +31,9 @@ QUEUE_BYTES = 256 * 1024 * 1024
 MAX_PAYLOAD = 16 * 1024 * 1024
 """Payloads larger than this are refused and counted, never written."""
 FLUSH_SECONDS = 1.0
-"""The writer closes its chunk at least this often, so a killed recorder loses at most that."""
+"""No sample waits longer than this to reach the file, so a killed recorder loses at most that."""
+WAKE_SECONDS = FLUSH_SECONDS / 4
+"""The idle writer looks at the clock this often; it closes its chunk every FLUSH_SECONDS - WAKE_SECONDS."""
 PROGRESS_KEY = "_eventlog/recorder/progress"
 """Where the recorder publishes how many samples it has taken off the bus (for flow control)."""
 RECORDING_METADATA = "recording"
@@ -140,7 +142,7 @@ class Recorder:
             while True:
                 with self._lock:
                     if not self._queue and not self._stopping:
-                        self._ready.wait(timeout=FLUSH_SECONDS / 4)
+                        self._ready.wait(timeout=WAKE_SECONDS)
                     batch = list(self._queue)
                     self._queue.clear()
                     done = self._stopping and not batch
@@ -158,7 +160,7 @@ class Recorder:
                         self._queued_bytes -= written
                     self._taken += taken
                     self._progress.put(str(self._taken).encode())
-                if time.monotonic() - last_flush >= FLUSH_SECONDS:
+                if time.monotonic() - last_flush >= FLUSH_SECONDS - WAKE_SECONDS:  # no sample waits longer
                     self._writer.flush()
                     last_flush = time.monotonic()
                 if done:
