@@ -204,7 +204,7 @@ class LogReader:
                       if (start_ns is None or i.message_end_time >= start_ns)
                       and (end_ns is None or i.message_start_time < end_ns)
                       and (topics is None or not i.message_index_offsets or any(
-                          c in channels and channels[c].topic in topics for c in i.message_index_offsets))]
+                          c not in channels or channels[c].topic in topics for c in i.message_index_offsets))]
         try:
             for group in overlapping_groups(candidates):
                 rows = []
