@@ -124,9 +124,11 @@ class LogWriter:
         self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
         self._budget.metadata(name)
 
-    def attachment(self, name: str, data: bytes, media_type: str, log_time: int = 0) -> None:
-        """Add an attachment record."""
-        self._writer.add_attachment(log_time, log_time, name, media_type, data)
+    def attachment(self, name: str, data: bytes, media_type: str, log_time: int = 0,
+                   create_time: int | None = None) -> None:
+        """Add an attachment record (created at ``log_time`` unless ``create_time`` says otherwise)."""
+        self._writer.add_attachment(log_time if create_time is None else create_time, log_time, name, media_type,
+                                    data)
         self._budget.attachment(name, media_type)
 
     def close(self) -> None:

@@ -38,6 +38,6 @@ def recover(source: str | Path, output: str | Path, *, force: bool = False) -> R
         for record in contents.metadata:
             writer.metadata(record.name, record.metadata)
         for a in contents.attachments:
-            writer.attachment(a.name, a.data, a.media_type, a.log_time)
+            writer.attachment(a.name, a.data, a.media_type, a.log_time, a.create_time)
         writer.close()
     return Recovered(count, len(topics), len(contents.metadata), len(contents.attachments), contents.cut)
