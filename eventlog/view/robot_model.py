@@ -54,22 +54,24 @@ class RobotBody:
         spec = self.arm.spec
         self.joints = dict(zip(spec.joint_names, spec.arm_joints + spec.finger_joints))
         self.links = list(range(pb.getNumJoints(self.arm.body, physicsClientId=self.client)))
+        self._link_names = {BASE: "base", **{j: n for n, j in self.joints.items()}}
         self.frame_name, self._frame = FRAMES[robot]
         self.base = [0.0, 0.0, 0.0]
         """The base pose (x, y, yaw) last set."""
+        self._frame_pose: tuple[tuple[float, ...], LinkPose] = ((), LinkPose(BASE, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)))
 
     def frame_pose(self) -> LinkPose:
         """The robot frame (Sigma_R) in the world for the base pose last set."""
-        t = self._frame(self.base)
-        q = quaternion(t[:3, :3])
-        return LinkPose(BASE, (float(t[0, 3]), float(t[1, 3]), float(t[2, 3])), (q.x, q.y, q.z, q.w))
+        base = tuple(self.base)
+        if base != self._frame_pose[0]:
+            t = self._frame(base)
+            q = quaternion(t[:3, :3])
+            self._frame_pose = base, LinkPose(BASE, (float(t[0, 3]), float(t[1, 3]), float(t[2, 3])), (q.x, q.y, q.z, q.w))
+        return self._frame_pose[1]
 
     def link_name(self, link: int) -> str:
         """A link is named after the joint that moves it; the base is ``base``."""
-        if link == BASE:
-            return "base"
-        names = {j: n for n, j in self.joints.items()}
-        return names.get(link, f"link{link}")
+        return self._link_names.get(link, f"link{link}")
 
     def shapes(self) -> dict[int, list[Any]]:
         """The visual shapes of each link as rerun archetypes in the link's frame."""

@@ -13,6 +13,7 @@ Entity layout (the blueprint and the tests rely on it):
 from __future__ import annotations
 
 from collections import Counter
+from functools import cache
 from typing import Any, TypeVar
 
 import numpy as np
@@ -101,6 +102,7 @@ class Scene:
         return dict(rows)
 
 
+@cache
 def entity_path(*parts: str) -> str:
     """An entity path from parts that may contain slashes (topics) or characters rerun escapes."""
     pieces = [p for part in parts for p in part.split("/") if p]
