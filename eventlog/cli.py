@@ -323,6 +323,17 @@ def bench_record(
         raise EventlogError("--small, --frames and --repeat must be >= 1")
     print_report("record", run(small, frames, seed, repeat))
 
+@bench_app.command("replay")
+def bench_replay(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 3) -> None:
+    """Replay speed of a teach and a laser recording through all consumers, and typed vs bare reading."""
+    from .bench import print_report
+    from .bench.replay import run
+
+    if runs < 1:
+        raise EventlogError("--runs must be >= 1")
+    print_report("replay", run(runs))
+
+
 GoldenNames = Annotated[Optional[list[str]], typer.Argument(help="Golden names (default: all).")]
 
 
