@@ -59,7 +59,7 @@ EXPECTED_ROWS = {
     "/world/robots/teach_arm/target": TRIALS * LEAP_FRAMES,
     "/world/robots/teach_arm/target_path": TRIALS,
     "/world/truth/shirt": TRIALS,
-    "/world/truth/objects/A/box": TRIALS,
+    "/world/truth/object/box": TRIALS,
     "/world/kinect/image/truth/collar_box": TRIALS,
     "/log/trial": TRIALS,
     "/log/eventlog/_invalid": TRIALS,

@@ -10,7 +10,7 @@ from schemas import ObjectTruth, ShirtTruth
 from ..log_reader import LogMessage
 from .frames import AXIS_LENGTH, pose_transform
 from .registry import shows
-from .scene import IMAGE, TRUTH, Scene, entity_path
+from .scene import IMAGE, TRUTH, Scene
 from .teach import SOURCE_COLORS, draw_grasp
 
 IMAGE_TRUTH = f"{IMAGE}/truth"
@@ -31,9 +31,10 @@ def shirt_truth(scene: Scene, message: LogMessage, event: ShirtTruth) -> None:
 
 @shows(ObjectTruth.__schema__)
 def object_truth(scene: Scene, message: LogMessage, event: ObjectTruth) -> None:
-    """The laser trial's target object: its frame (bottom centre, z up) and bounding box."""
+    """The laser trial's target object (one per trial, so each replaces the last): its frame (bottom centre,
+    z up) and bounding box."""
     s = event.size
-    entity = entity_path(TRUTH, "objects", event.object_id)
+    entity = f"{TRUTH}/object"
     scene.log(entity, pose_transform(event.pose), rr.TransformAxes3D(AXIS_LENGTH / 2))
     scene.log(f"{entity}/box", rr.Boxes3D(centers=[[0.0, 0.0, s.z / 2]], half_sizes=[[s.x / 2, s.y / 2, s.z / 2]],
                                           colors=TRUTH_COLOR, labels=[f"{event.object_id}: {event.name}"]))
