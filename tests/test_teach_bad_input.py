@@ -12,7 +12,7 @@ from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, 
 from consumers.teach.lapel_model import decode_lapel_model
 from schemas import RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
-from tests.test_teach_chain import Events, finished, model, of, run, session, setup_events, trial_events  # noqa: F401
+from tests.test_teach_chain import Events, model, of, run, session, setup_events, trial_events  # noqa: F401
 
 
 def skips(derived: Events, consumer: str) -> list[TeachSkip]:
@@ -21,7 +21,7 @@ def skips(derived: Events, consumer: str) -> list[TeachSkip]:
 
 def graph(model_bytes: bytes) -> ConsumerGraph:
     return ConsumerGraph([LapelScorer(files={"model": model_bytes}), BaselineGrasp(), GraspFeatureExtractor(),
-                          Teleoperation()])
+                          Teleoperation(), VarGrasp(), TeachEvaluator()])
 
 
 def three_trials(middle: Events) -> Events:
@@ -98,10 +98,8 @@ def test_a_model_of_another_descriptor_size_is_reported(model: bytes) -> None:
 def test_too_few_trials_for_the_split_are_reported_and_counted(model: bytes) -> None:
     events = three_trials(middle_trial(depth=False))
     derived = run(graph(model), events)
-    derived += finished(VarGrasp(), events + derived)
     (skip,) = skips(derived, "teach.var")
     assert "only 2 trials have both features and a user grasp; the split needs at least 20" in skip.reason
-    derived += finished(TeachEvaluator(), events + derived)
     (evaluation,) = of(derived, TEACH_EVALUATION)
     assert evaluation.skipped == {"teach.lapel": 1, "teach.teleop": 1, "teach.var": 1}
     assert "no VAR model" in evaluation.reason
@@ -111,7 +109,4 @@ def test_too_few_trials_for_the_split_are_reported_and_counted(model: bytes) -> 
 def test_trials_of_another_scenario_are_left_alone(model: bytes) -> None:
     events = [(t, msgspec.structs.replace(e, scenario="laser") if isinstance(e, TrialStart) else e)
               for t, e in session(2, seed=13)]
-    derived = run(graph(model), events)
-    derived += finished(VarGrasp(), events + derived)
-    derived += finished(TeachEvaluator(), events + derived)
-    assert derived == []
+    assert run(graph(model), events) == []

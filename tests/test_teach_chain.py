@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from consumers import Consumer, ConsumerGraph
+from consumers import ConsumerGraph
 from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, Proposer, TeachEvaluator,
                              Teleoperation, VarGrasp)
 from consumers.teach.finddd import FindddParams
@@ -119,8 +119,9 @@ def model() -> bytes:
 
 
 def chain(model: bytes) -> ConsumerGraph:
+    """Every teach consumer, wired by their topics."""
     return ConsumerGraph([LapelScorer(files={"model": model}), BaselineGrasp(), GraspFeatureExtractor(),
-                          Teleoperation()])
+                          Teleoperation(), VarGrasp(), TeachEvaluator()])
 
 
 def run(graph: ConsumerGraph, events: Events) -> Events:
@@ -198,22 +199,11 @@ def test_the_live_proposer_matches_the_replayed_chain(model: bytes) -> None:
     assert live == of(derived, BASELINE_GRASP)[0]
 
 
-def finished(consumer: Consumer, stream: Events) -> Events:
-    """Feed a consumer every event it reads, then return what its ``finish`` derives."""
-    for topic, event in stream:
-        if topic in consumer.inputs:
-            assert not list(consumer.on_event(topic, event))
-    return list(consumer.finish())
-
-
 @pytest.fixture(scope="module")
 def experiment(model: bytes) -> tuple[Events, Events]:
-    """21 synthetic trials through the chain; VAR and evaluation finished by hand, in graph order."""
+    """21 synthetic trials through the whole chain."""
     events = session(21, seed=11)
-    derived = run(chain(model), events)
-    derived += finished(VarGrasp(), events + derived)
-    derived += finished(TeachEvaluator(), events + derived)
-    return events, derived
+    return events, run(chain(model), events)
 
 
 def test_var_predicts_the_test_trials(experiment: tuple[Events, Events]) -> None:

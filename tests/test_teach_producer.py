@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 
-from consumers.teach import Proposer, TeachEvaluator, VarGrasp
+from consumers.teach import Proposer
 from producers.teach import teach_session
 from schemas import topics
 from schemas.teach import BASELINE_GRASP, TEACH_EVALUATION, USER_GRASP, TeachEvaluation
-from tests.test_teach_chain import Events, chain, finished, of, run
+from tests.test_teach_chain import Events, chain, of, run
 
 MODEL = Path(__file__).resolve().parent.parent / "recordings" / "models" / "lapel.json"
 
@@ -20,8 +20,6 @@ def evaluation() -> tuple[Events, Events, TeachEvaluation]:
     model = MODEL.read_bytes()
     events = list(teach_session(seed=5, trials=30, buttons=2, propose=Proposer(model)))
     derived = run(chain(model), events)
-    derived += finished(VarGrasp(), events + derived)
-    derived += finished(TeachEvaluator(), events + derived)
     (result,) = of(derived, TEACH_EVALUATION)
     assert isinstance(result, TeachEvaluation)
     return events, derived, result
