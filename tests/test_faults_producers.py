@@ -1,0 +1,64 @@
+"""Fault 3: producers killed mid-session, and restarted.
+
+Four producer processes publish laser samples at 100 Hz on their own topics into an ``eventlog
+record`` process. ``steady`` runs throughout; ``killed`` is SIGKILLed for good; ``resumed`` is
+killed and started again carrying on its numbering (a gap of the samples it missed);
+``restarted`` is killed and started again from seq 0 (a restart). The recorder must keep
+recording the others, count the gap and the restart, and list ``killed`` as stopped at exit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+from eventlog.info import describe
+
+from .faults_support import start_producer, start_recorder, stop_recorder
+
+STEADY, KILLED, RESUMED, RESTARTED = (f"eventlog/faults/{name}" for name in ("steady", "killed", "resumed",
+                                                                              "restarted"))
+RATE_HZ = 100
+KILL_AT_S = 1.0
+RESTART_AT_S = 1.6
+STOP_AT_S = 3.2
+RESUME_SEQ = 1000
+
+
+def test_killed_and_restarted_producers(tmp_path: Path) -> None:
+    output = tmp_path / "producers.mcap"
+    recorder, endpoint = start_recorder(output)
+    started = time.monotonic()
+    producers = {topic: start_producer(endpoint, topic) for topic in (STEADY, KILLED, RESUMED, RESTARTED)}
+    time.sleep(max(0.0, started + KILL_AT_S - time.monotonic()))
+    for topic in (KILLED, RESUMED, RESTARTED):
+        os.kill(producers[topic].pid, signal.SIGKILL)
+        producers[topic].wait()
+    time.sleep(max(0.0, started + RESTART_AT_S - time.monotonic()))
+    producers[RESUMED] = start_producer(endpoint, RESUMED, first_seq=RESUME_SEQ)
+    producers[RESTARTED] = start_producer(endpoint, RESTARTED)
+    time.sleep(max(0.0, started + STOP_AT_S - time.monotonic()))
+    code, out, err = stop_recorder(recorder)
+    for topic in (STEADY, RESUMED, RESTARTED):
+        producers[topic].send_signal(signal.SIGTERM)
+    sent = {topic: json.loads(producers[topic].communicate(timeout=20)[0]) for topic in (STEADY, RESUMED, RESTARTED)}
+    assert code == 0, err
+
+    info = describe(output)
+    by_topic = {t["topic"]: t for t in info["topics"]}
+    steady = by_topic[STEADY]
+    assert steady["losses"] == {} and steady["messages"] >= 0.8 * RATE_HZ * (STOP_AT_S - 0.5)
+    assert by_topic[KILLED]["losses"] == {} and by_topic[KILLED]["messages"] <= RATE_HZ * KILL_AT_S * 1.2
+    resumed = by_topic[RESUMED]["losses"]
+    assert set(resumed) == {"gaps"} and resumed["gaps"] > 0
+    assert by_topic[RESTARTED]["losses"] == {"restarts": 1}
+    assert by_topic[RESTARTED]["messages"] > RATE_HZ * (STOP_AT_S - RESTART_AT_S) * 0.5  # resumed recording
+    assert sent[RESUMED][RESUMED] > 0
+
+    stopped_line = next(line for line in out.splitlines() if line.startswith("stopped before the end"))
+    assert KILLED in stopped_line
+    assert all(topic not in stopped_line for topic in (STEADY, RESUMED, RESTARTED))
+    print(f"\n{stopped_line}; resumed gaps {resumed['gaps']}, steady {steady['messages']} messages")
