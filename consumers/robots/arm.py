@@ -180,14 +180,6 @@ class Arm:
         return IkSolution(q.copy(), float(np.linalg.norm(reached[:3, 3] - target[:3, 3])),
                           orientation_error(reached[:3, :3], target[:3, :3]))
 
-    def reach(self, samples: int = 3000) -> float:
-        """max ||R p_G(q)|| over the joint space (paper Eq. 3): forward kinematics of seeded random
-        samples, with the base at the origin."""
-        qs = np.random.default_rng(0).uniform(self.lower, self.upper, (samples, len(self.spec.arm_joints)))
-        tool = np.array([self.fk(q)[:3, 3] for q in qs])
-        self.set_arm(self.spec.home)
-        return float(np.linalg.norm(tool - self.base_origin(), axis=1).max())
-
     def base_origin(self) -> np.ndarray:
         """The origin of the arm's first joint frame in the world (Sigma_R for the mobile arm)."""
         return np.array(pb.getLinkState(self.body, self.spec.arm_joints[0], computeForwardKinematics=True,

@@ -128,9 +128,11 @@ class MobileManipulator(Arm):
 
 @functools.cache
 def max_reach() -> float:
-    """max ||R p_G(q)|| of the arm (paper Eq. 3), sampled once per process."""
-    client = connect(1.0 / 240.0)
+    """max ||R p_G(q)|| of the arm (paper Eq. 3): every joint offset lies along its link's z axis, so the
+    straight arm (all joints at zero) is the farthest Sigma_G gets from Sigma_R."""
+    client = connect(0.004)
     try:
-        return MobileManipulator(client).reach()
+        arm = MobileManipulator(client)
+        return float(np.linalg.norm(arm.fk(np.zeros(len(SPEC.arm_joints)))[:3, 3] - arm.base_origin()))
     finally:
         disconnect(client)
