@@ -129,6 +129,11 @@ def teach_skip(scene: Scene, message: LogMessage, event: TeachSkip) -> None:
         f"{event.consumer} skipped {event.topic} (trial {event.trial}): {event.reason}", level=rr.TextLogLevel.WARN))
 
 
+def _number(value: float | None, spec: str) -> str:
+    """A table cell: the number formatted, or a dash when there is none."""
+    return "–" if value is None else format(value, spec)
+
+
 @shows(TeachEvaluation.__schema__)
 def teach_evaluation(scene: Scene, message: LogMessage, event: TeachEvaluation) -> None:
     """The teach experiment's summary table as a document."""
@@ -137,8 +142,9 @@ def teach_evaluation(scene: Scene, message: LogMessage, event: TeachEvaluation) 
              *([f"**Incomplete:** {event.reason}"] if event.reason else []), "",
              "| source | trials | not found | error cm | sd cm | abs z mm | abs theta rad | truth cm | good |",
              "|---|---|---|---|---|---|---|---|---|"]
-    lines += [f"| {s.source} | {s.trials} | {s.not_found} | {s.mean_error_cm:.2f} | {s.std_error_cm:.2f} | "
-              f"{s.mean_abs_z_error_mm:.1f} | {s.mean_abs_theta_error_rad:.3f} | {s.mean_truth_error_cm:.2f} | "
+    lines += [f"| {s.source} | {s.trials} | {s.not_found} | {_number(s.mean_error_cm, '.2f')} | "
+              f"{_number(s.std_error_cm, '.2f')} | {_number(s.mean_abs_z_error_mm, '.1f')} | "
+              f"{_number(s.mean_abs_theta_error_rad, '.3f')} | {_number(s.mean_truth_error_cm, '.2f')} | "
               f"{s.good_share:.0%} |" for s in event.summaries]
     if event.repeated is not None:
         r = event.repeated
