@@ -95,7 +95,7 @@ def _compare_messages(d: TopicDiff, a: Iterator[LogMessage], b: Iterator[LogMess
         if first is not None:
             d.differing += 1
             if d.first is None:
-                d.first = {"seq": ma.sequence, "log_time": ma.log_time, "field": first[0] or "(message)",
+                d.first = {"seq": ma.sequence, "log_time": ma.log_time, "field": first[0].removeprefix("message.") or "(message)",
                            "a": _short(first[1]), "b": _short(first[2])}
 
 
