@@ -67,6 +67,7 @@ EXPECTED_ROWS = {
     f"/log/{FOREIGN_TOPIC}": TRIALS,
     "/world/kinect": 1,
     "/world/kinect/image": 1,
+    "/world/kinect/poses/other/pose": 1,
 }
 
 

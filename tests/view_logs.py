@@ -10,7 +10,7 @@ import numpy as np
 from eventlog.log_writer import LogWriter
 from schemas import (CameraCalibration, CollarBox, DragPoints, FrameTransform, GraspPoint, Header, InvalidMessage,
                      JointState, LaserButton, LaserGrasp, LaserSample, LeapFrame, LeapGesture, ObjectTruth, Pose,
-                     Quaternion, RawImage, RobotCommand, ShirtTruth, TrialStart, Vector3, topics)
+                     PoseInFrame, Quaternion, RawImage, RobotCommand, ShirtTruth, TrialStart, Vector3, topics)
 from schemas.teach import GRASP_FEATURES, LAPEL_SCORES, USER_GRASP, GraspFeatures, LapelScores, ScoreMaximum
 
 WIDTH, HEIGHT = 64, 48
@@ -27,6 +27,7 @@ DOWN = Quaternion(1.0, 0.0, 0.0, 0.0)
 SECOND = 1_000_000_000
 MS = 1_000_000
 UNKNOWN_TOPIC = "other/status"
+POSE_TOPIC = "other/pose"
 FOREIGN_TOPIC = "other/protobuf"
 
 
@@ -68,6 +69,7 @@ def write_session(path: Path, *, cut: bool = False) -> Path:
                                              translation=Vector3(0.5, 0.0, 0.8), rotation=Quaternion(0, 0, 0, 1)))
     w.write(topics.LASER_POSE, FrameTransform(header=header(0, 0), parent_frame_id="world", child_frame_id="laser",
                                               translation=Vector3(-1.0, 0.0, 1.0), rotation=Quaternion(0, 0, 0, 1)))
+    w.write(POSE_TOPIC, PoseInFrame(header=header(0, 0, "kinect"), pose=Pose(Vector3(0.0, 0.0, 1.0))))
     unknown = w.channel(UNKNOWN_TOPIC, "acme.Status")
     foreign = w.channel(FOREIGN_TOPIC, "acme.Blob", schema_encoding="protobuf", schema_data=b"\x0a\x00",
                         message_encoding="protobuf")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import rerun as rr
 
-from schemas import FrameTransform, Pose, Quaternion, Vector3, topics
+from schemas import FrameTransform, Pose, PoseInFrame, Quaternion, Vector3, topics
 
 from ..log_reader import LogMessage
 from .registry import shows
@@ -53,3 +53,10 @@ def frame_transform(scene: Scene, message: LogMessage, event: FrameTransform) ->
     frames.entities[event.child_frame_id] = entity
     frames.poses[message.topic] = event
     scene.log(entity, transform(event.translation, event.rotation), rr.TransformAxes3D(AXIS_LENGTH))
+
+
+@shows(PoseInFrame.__schema__)
+def pose_in_frame(scene: Scene, message: LogMessage, event: PoseInFrame) -> None:
+    """A pose in a named frame: a transform with axes under that frame's entity, one entity per topic."""
+    parent = scene.state(Frames).entity(event.header.frame_id)
+    scene.log(entity_path(parent, "poses", message.topic), pose_transform(event.pose), rr.TransformAxes3D(AXIS_LENGTH))
