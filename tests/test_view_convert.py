@@ -175,6 +175,8 @@ def test_output_that_cannot_be_written_is_an_error(session: Path, tmp_path: Path
     assert existing.read_bytes() == b"keep"
     convert([session], existing, force=True)
     assert RrdReader(existing).recordings() and sorted(p.name for p in tmp_path.iterdir()) == ["x.rrd"]
+    with pytest.raises(EventlogError, match="is also an input"):
+        convert([session], session, force=True)
 
 
 def test_grasp_axis_is_projected_into_the_image(store: ChunkStore) -> None:

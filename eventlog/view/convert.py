@@ -64,6 +64,8 @@ def convert(paths: Sequence[str | Path], output: str | Path, topics: Sequence[st
     if not files:
         raise EventlogError("no input file given")
     stats = ViewStats(output=Path(output), files=files)
+    if any(f.resolve() == stats.output.resolve() for f in files):
+        raise EventlogError(f"{output}: is also an input; give another output")
     with ExitStack() as stack:
         readers = [stack.enter_context(LogReader(f, partial=True)) for f in files]
         selections = [_select(r, topics) for r in readers]
