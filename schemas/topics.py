@@ -22,6 +22,8 @@ LASER_EVALUATION = "eventlog/laser/evaluation"
 ROBOT_PREFIX = "eventlog/robot"
 MOBILE_COMMAND = "eventlog/robot/mobile/command"
 MOBILE_JOINTS = "eventlog/robot/mobile/joints"
+TEACH_ARM_EXECUTED = "eventlog/robot/teach_arm/executed"
+TEACH_ARM_JOINTS = "eventlog/robot/teach_arm/joints"
 
 TRUTH_PREFIX = "eventlog/truth"
 TRUTH_SHIRT = "eventlog/truth/shirt"

@@ -96,6 +96,26 @@ class Arm:
         for j in self.spec.finger_joints:
             pb.resetJointState(self.body, j, float(opening), physicsClientId=self.client)
 
+    def hold(self, q: Sequence[float]) -> None:
+        """Position-control the arm joints towards ``q`` at their force limits."""
+        pb.setJointMotorControlArray(self.body, self.spec.arm_joints, pb.POSITION_CONTROL, targetPositions=list(q),
+                                     forces=self.max_force.tolist(), physicsClientId=self.client)
+
+    def hold_fingers(self, opening: float, force: float) -> None:
+        """Position-control both fingers to ``opening`` from the centre."""
+        pb.setJointMotorControlArray(self.body, self.spec.finger_joints, pb.POSITION_CONTROL,
+                                     targetPositions=[opening] * 2, forces=[force] * 2, physicsClientId=self.client)
+
+    def squeeze(self, speed: float, force: float) -> None:
+        """Drive both fingers closed at ``speed`` with at most ``force``: a stalled motor keeps pushing."""
+        pb.setJointMotorControlArray(self.body, self.spec.finger_joints, pb.VELOCITY_CONTROL,
+                                     targetVelocities=[-speed] * 2, forces=[force] * 2, physicsClientId=self.client)
+
+    def fingers(self) -> tuple[list[float], list[float]]:
+        """Both fingers' openings and motor loads."""
+        states = pb.getJointStates(self.body, self.spec.finger_joints, physicsClientId=self.client)
+        return [s[0] for s in states], [abs(s[3]) for s in states]
+
     def arm_q(self) -> np.ndarray:
         states = pb.getJointStates(self.body, self.spec.arm_joints, physicsClientId=self.client)
         return np.array([s[0] for s in states])

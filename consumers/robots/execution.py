@@ -91,8 +91,8 @@ class WorldRun:
         for static in (self.table, self.support):
             if static is not None:  # the kinematic base drives past furniture; the map keeps it off the table
                 pb.setCollisionFilterPair(self.arm.body, static, -1, -1, 0, physicsClientId=client)
-        self._hold_arm(np.array(SPEC.home))
-        self._fingers(SPEC.finger_travel)
+        self.arm.hold(SPEC.home)
+        self.arm.hold_fingers(SPEC.finger_travel, params.grip_force_n)
         self.rng = rng
         self.steps = 0
         self.every = max(1, round(1.0 / (params.joint_state_hz * params.time_step_s)))
@@ -112,7 +112,7 @@ class WorldRun:
         pregrasp = homogeneous(grasp[:3, :3], grasp[:3, 3] - self.params.pregrasp_m * grasp[:3, 2])
         self.outcome.stage = "approach"
         self._command("open_gripper", None, "", 2.0 * plan.opening)
-        self._fingers(plan.opening)
+        self.arm.hold_fingers(plan.opening, self.params.grip_force_n)
         self._command("move_to", pregrasp, ROBOT_FRAME, 0.0)
         if not self._track([plan.pregrasp], self._joint_time(np.array(SPEC.home), plan.pregrasp), estop=True):
             return self._finish()
@@ -178,7 +178,7 @@ class WorldRun:
             tau = k / steps
             s = (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (len(path) - 1)
             i = min(int(s), len(path) - 2)
-            self._hold_arm(path[i] + (s - i) * (path[i + 1] - path[i]))
+            self.arm.hold(path[i] + (s - i) * (path[i + 1] - path[i]))
             self._step()
             if estop and self._touching_static():
                 self.outcome.reason = "emergency stop: the hand touched the table or the object's base"
@@ -190,13 +190,9 @@ class WorldRun:
         p = self.params
         steps = round((SPEC.finger_travel / p.close_speed_mps + 0.5) / p.time_step_s)
         for _ in range(steps):
-            pb.setJointMotorControlArray(self.arm.body, SPEC.finger_joints, pb.VELOCITY_CONTROL,
-                                         targetVelocities=[-p.close_speed_mps] * 2, forces=[p.grip_force_n] * 2,
-                                         physicsClientId=self.client)
+            self.arm.squeeze(p.close_speed_mps, p.grip_force_n)
             self._step()
-            states = pb.getJointStates(self.arm.body, SPEC.finger_joints, physicsClientId=self.client)
-            widths = [s[0] for s in states]
-            loads = [abs(s[3]) for s in states]
+            widths, loads = self.arm.fingers()
             if min(loads) >= p.load_threshold_n:
                 self.outcome.grip_width, self.outcome.grip_load = sum(widths), min(loads)
                 return True
@@ -209,14 +205,6 @@ class WorldRun:
     def _touching_static(self) -> bool:
         return any(pb.getContactPoints(self.arm.body, body, physicsClientId=self.client)
                    for body in (self.table, self.support) if body is not None)
-
-    def _hold_arm(self, q: np.ndarray) -> None:
-        pb.setJointMotorControlArray(self.arm.body, SPEC.arm_joints, pb.POSITION_CONTROL, targetPositions=q.tolist(),
-                                     forces=self.arm.max_force.tolist(), physicsClientId=self.client)
-
-    def _fingers(self, opening: float) -> None:
-        pb.setJointMotorControlArray(self.arm.body, SPEC.finger_joints, pb.POSITION_CONTROL, targetPositions=[opening] * 2,
-                                     forces=[self.params.grip_force_n] * 2, physicsClientId=self.client)
 
     def _idle(self, seconds: float) -> None:
         for _ in range(round(seconds / self.params.time_step_s)):
