@@ -25,6 +25,7 @@ from .codec import decode
 from .errors import EventlogError
 
 MAGIC = b"\x89MCAP0\r\n"
+CUT_SHORT = "the file is cut short (its writer did not finish it)"
 _DECODE_ERRORS = (ValueError, TypeError)
 _READ_ERRORS = Exception
 """A damaged file can make the mcap library fail in many ways (struct, zstd, lz4, key errors...)."""
@@ -180,7 +181,7 @@ class LogReader:
             self._damaged(contents, e)
 
     def _damaged(self, contents: LogContents, error: BaseException) -> None:
-        contents.cut = _describe(error)
+        contents.cut = _describe(error) if _ends_with_magic(self._file) else CUT_SHORT
         if not self.partial:
             raise EventlogError(f"{self.path}: {contents.cut}; `eventlog recover` keeps what is whole") from None
 
@@ -271,10 +272,20 @@ def _file_size(f: io.BufferedReader) -> int:
     return size
 
 
+def _ends_with_magic(f: io.BufferedReader) -> bool:
+    """Whether the file ends as a finished MCAP does; one that does not was cut short, whatever broke first."""
+    position = f.tell()
+    size = f.seek(0, io.SEEK_END)
+    f.seek(max(0, size - len(MAGIC)))
+    whole = size >= 2 * len(MAGIC) and f.read(len(MAGIC)) == MAGIC
+    f.seek(position)
+    return whole
+
+
 def _describe(error: BaseException) -> str:
     text = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
     if isinstance(error, (EOFError, EndOfFile, RecordLengthLimitExceeded)) or "EOF" in text or "unexpected end" in text.lower():
-        return "the file is cut short (its writer did not finish it)"
+        return CUT_SHORT
     if "crc" in text.lower():
         return f"damaged data: {text}"
     return f"damaged file: {text}"
