@@ -25,12 +25,12 @@ def views(rrd: Path) -> list[tuple[str, str]]:
 
 def test_the_layout_has_scene_image_series_and_logs(tmp_path: Path) -> None:
     convert([write_session(tmp_path / "s.mcap")], tmp_path / "s.rrd")
-    assert views(tmp_path / "s.rrd") == [("2D", "world/kinect/image"), ("3D", "world"), ("TextLog", "log"),
-                                         ("TimeSeries", "plots/laser"), ("TimeSeries", "plots/leap"),
-                                         ("TimeSeries", "plots/robots")]
+    assert views(tmp_path / "s.rrd") == [("2D", "world/kinect/image"), ("3D", "world"), ("TextDocument", "reports"),
+                                         ("TextLog", "log"), ("TimeSeries", "plots/laser"),
+                                         ("TimeSeries", "plots/leap"), ("TimeSeries", "plots/robots")]
 
 
 def test_the_layout_leaves_out_empty_views(tmp_path: Path) -> None:
     session = write_session(tmp_path / "s.mcap")
     convert([session], tmp_path / "leap.rrd", topics=["eventlog/leap/hand"])
-    assert views(tmp_path / "leap.rrd") == [("3D", "world"), ("TimeSeries", "plots/leap")]
+    assert views(tmp_path / "leap.rrd") == [("3D", "world"), ("TextDocument", "reports"), ("TimeSeries", "plots/leap")]

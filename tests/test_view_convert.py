@@ -207,3 +207,9 @@ def test_trajectories_are_one_strip_per_trial_from_its_first_frame(store: ChunkS
     assert raw.shape == smooth.shape == (LEAP_FRAMES, 3)
     assert smooth[0] == pytest.approx(raw[0])  # the filter starts at rest on the first sample
     assert 0 < smooth[-1][0] < raw[-1][0]  # and lags the hand moving along +x
+
+
+def test_file_metadata_is_a_document(store: ChunkStore) -> None:
+    entity = "/reports/files/session.mcap"
+    doc = store.reader(index=None, contents=entity).to_arrow_table().column(f"{entity}:TextDocument:text")
+    assert "- **scenario**: teach" in doc.to_pylist()[0][0] and "- **seed**: 7" in doc.to_pylist()[0][0]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eventlog.log_writer import LogWriter
+from eventlog.log_writer import LogWriter, session_metadata
 from schemas import (CameraCalibration, CollarBox, DragPoints, FrameTransform, GraspPoint, Header, InvalidMessage,
                      JointState, LaserButton, LaserGrasp, LaserSample, LeapFrame, LeapGesture, ObjectTruth, Pose,
                      PoseInFrame, Quaternion, RawImage, RobotCommand, ShirtTruth, TrialStart, Vector3, topics)
@@ -60,6 +60,7 @@ def drag(trial: int, stamp_ns: int) -> tuple[DragPoints, LaserGrasp]:
 def write_session(path: Path, *, cut: bool = False) -> Path:
     """A two-trial log with every drawn schema, an unknown JSON channel and a protobuf channel."""
     w = LogWriter(path)
+    w.metadata("session", session_metadata("teach", 7))
     w.write(topics.KINECT_POSE, FrameTransform(header=header(0, 0), parent_frame_id="world", child_frame_id="kinect",
                                                translation=Vector3(0.0, 0.0, 1.5), rotation=DOWN))
     w.write(topics.KINECT_CALIBRATION, CameraCalibration(

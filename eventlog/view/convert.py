@@ -77,7 +77,10 @@ def convert(paths: Sequence[str | Path], output: str | Path, topics: Sequence[st
             rec.set_log_time_enabled(False)
             rec.set_log_tick_enabled(False)
             rec.save(tmp)
+            rec.send_recording_name(", ".join(f.name for f in files))
             scene = Scene(rec)
+            for reader in readers:
+                text.file_metadata(scene, reader.path.name, reader.contents.metadata)
             with event_progress(total, "view") as advance:
                 for n, message in enumerate(_merged(readers, selections), 1):
                     _show(scene, message, stats)
@@ -89,7 +92,7 @@ def convert(paths: Sequence[str | Path], output: str | Path, topics: Sequence[st
                     stats.cut[reader.path] = reader.contents.cut
                     text.note(scene, f"{reader.path}: {reader.contents.cut}; shown up to the cut", warn=True)
             stats.rows = scene.finish()
-            rec.send_blueprint(blueprint(stats.rows), make_active=True, make_default=True)
+            rec.send_blueprint(blueprint([*stats.rows, *scene.static]), make_active=True, make_default=True)
             rec.flush()
             rec.disconnect()
     stats.bytes = stats.output.stat().st_size

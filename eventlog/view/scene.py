@@ -44,6 +44,8 @@ class Scene:
         self.columns = Columns()
         self.logged: Counter[str] = Counter()
         """Timed rows sent per entity with ``log`` (clears included, static rows not)."""
+        self.static: set[str] = set()
+        """Entities given static data."""
         self._states: dict[type, Any] = {}
         self._clock_moved = True
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -67,7 +69,9 @@ class Scene:
                 self.rec.set_time(TRIAL, sequence=self.trial)
             self._clock_moved = False
         self.rec.log(entity, *archetypes, static=static)
-        if not static:
+        if static:
+            self.static.add(entity)
+        else:
             self.logged[entity] += 1
 
     def scalars(self, entity: str, values: list[float]) -> None:

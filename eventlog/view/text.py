@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import rerun as rr
+from mcap.records import Metadata
 
 from schemas import InvalidMessage, TrialStart
 
 from ..console import human_bytes
 from ..log_reader import LogMessage
 from .registry import shows
-from .scene import LOG, Scene, entity_path
+from .scene import LOG, REPORTS, Scene, entity_path
 
 MAX_TEXT = 4000
 """Longer JSON is cut to this many characters (the size is still given)."""
@@ -63,3 +64,14 @@ def invalid(scene: Scene, message: LogMessage, event: InvalidMessage) -> None:
     scene.log(topic_log(message.topic), rr.TextLog(
         f"invalid {event.schema or '(no schema)'} on {event.topic}: {event.error} ({human_bytes(len(event.payload))})",
         level=rr.TextLogLevel.WARN))
+
+
+def file_metadata(scene: Scene, name: str, records: list[Metadata]) -> None:
+    """A file's metadata records (session, provenance, ...) as a document."""
+    if not records:
+        return
+    lines = [f"# {name}"]
+    for record in records:
+        lines += ["", f"## {record.name}", "", *(f"- **{k}**: {v}" for k, v in record.metadata.items())]
+    scene.log(entity_path(REPORTS, "files", name), rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN),
+              static=True)
