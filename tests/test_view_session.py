@@ -1,0 +1,55 @@
+"""``eventlog view`` of a real simulated teach trial: the producers' depth lands where the truth says."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import ChunkStore, RrdReader
+
+from consumers.teach.camera import Rigid
+from eventlog.log_reader import LogReader
+from eventlog.log_writer import LogWriter
+from eventlog.view import convert
+from producers.teach import teach_session
+from schemas import GraspPoint, Header, ShirtTruth, Vector3, topics
+
+FRAMES = 2
+
+
+def centre_proposal(events: object) -> GraspPoint:
+    """The robot's proposal: the image centre (the user corrects it)."""
+    return GraspPoint(header=Header(0, 0), trial=0, source="baseline", u=320.0, v=240.0, z=1.0, theta=0.0,
+                      position=Vector3(0.0, 0.0, 0.3))
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, ChunkStore]:
+    folder = tmp_path_factory.mktemp("session")
+    with LogWriter(folder / "teach.mcap") as w:
+        for topic, event in teach_session(5, 1, 2, centre_proposal, frames_per_trial=FRAMES):
+            w.write(topic, event)
+    stats = convert([folder / "teach.mcap"], folder / "teach.rrd")
+    assert not stats.as_text and not stats.cut
+    return folder / "teach.mcap", RrdReader(folder / "teach.rrd").stream().collect()
+
+
+def test_every_depth_frame_is_an_image_and_a_cloud(recording: tuple[Path, ChunkStore]) -> None:
+    _, store = recording
+    for entity in ("/world/kinect/image/depth", "/world/kinect/points"):
+        assert store.reader(index="sim_time", contents=entity).to_arrow_table().num_rows == FRAMES
+
+
+def test_the_true_grasp_lies_on_the_point_cloud(recording: tuple[Path, ChunkStore]) -> None:
+    path, store = recording
+    with LogReader(path) as reader:
+        pose = next(e for _, e in reader.events([topics.KINECT_POSE]))
+        truth = next(e for _, e in reader.events([topics.TRUTH_SHIRT]))
+    assert isinstance(truth, ShirtTruth)
+    table = store.reader(index="sim_time", contents="/world/kinect/points").to_arrow_table()
+    cloud = np.array(table.column("/world/kinect/points:Points3D:positions").to_pylist()[0])
+    camera = Rigid.from_transform(pose)
+    world = cloud @ camera.R.T + camera.t
+    grasp = np.array([truth.grasp_position.x, truth.grasp_position.y, truth.grasp_position.z])
+    assert np.linalg.norm(world - grasp, axis=1).min() < 0.01
