@@ -104,7 +104,7 @@ def _content(m: LogMessage) -> Any:
     if m.encoding == "json":
         try:
             return {"log_time": m.log_time, "message": _plain.decode(m.data)}
-        except msgspec.DecodeError:
+        except (msgspec.DecodeError, RecursionError):  # deep nesting overflows msgspec: compare the bytes
             pass
     return {"log_time": m.log_time, "message": m.data.hex()}
 
