@@ -392,6 +392,21 @@ def experiment_teach(
     out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png")
 
 
+@experiment_app.command("laser")
+def experiment_laser(
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+) -> None:
+    """Laser one-drag: record, replay, and print per-object grasp success beside the paper's."""
+    from .experiment import output_directory
+    from .experiment_laser import run as run_laser
+
+    directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}")
+    run_laser(seed, users, directory)
+    out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png")
+
+
 def main() -> None:
     """Entry point: run the app, turning every error into one line on stderr."""
     try:

@@ -1,0 +1,123 @@
+"""``eventlog experiment laser``: the laser one-drag experiment, per-object grasp success beside the paper.
+
+Records a laser session over zenoh (every object dragged by the ideal user, then by ``users``
+simulated users), replays it through the consumers, and prints per object the developer's result
+(Shintani et al. 2021, Sec. 4.2: 11 of 12, L failed) and the simulated users' success rate beside
+the test subjects' (Sec. 4.3.2: 78.1% over C, A, F, G, K, J), with the kinds of failure. The same
+numbers go to ``laser-experiment.json`` and the table to ``laser-experiment.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import msgspec  # noqa: E402
+from rich.table import Table  # noqa: E402
+
+from consumers.laser.evaluation import PAPER_DEVELOPER, PAPER_SUBJECTS, PAPER_SUBJECTS_RATE  # noqa: E402
+from producers.scenes.objects import OBJECTS  # noqa: E402
+from schemas import topics  # noqa: E402
+from schemas.laser import LaserEvaluation, ObjectSuccess  # noqa: E402
+
+from .console import out  # noqa: E402
+from .errors import EventlogError  # noqa: E402
+from .experiment import record_and_replay  # noqa: E402
+from .scenarios import ScenarioArgs  # noqa: E402
+
+COLUMNS = ("object", "developer", "paper", "users", "paper users", "failures")
+
+
+def run(seed: int, users: int, directory: Path) -> dict[str, Any]:
+    """Run the experiment into ``directory``; print the table; return what went into the JSON."""
+    args = ScenarioArgs("laser", seed=seed, users=users)
+    run_ = record_and_replay(args, directory, "laser")
+    evaluations = {e.population: e for e in run_.results_of(topics.LASER_EVALUATION) if isinstance(e, LaserEvaluation)}
+    if "developer" not in evaluations:
+        raise EventlogError(f"{run_.results}: the laser evaluation consumer wrote no evaluation")
+    rows = table_rows(evaluations)
+    print_table(evaluations, rows)
+    plot = directory / "laser-experiment.png"
+    plot_table(rows, plot, seed, users)
+    subjects = evaluations.get("subjects")
+    report = {
+        "scenario": msgspec.to_builtins(args), "recording": str(run_.recording), "results": str(run_.results),
+        "plot": str(plot), "evaluations": {k: msgspec.to_builtins(v) for k, v in evaluations.items()},
+        "paper": {"developer": PAPER_DEVELOPER, "subjects": PAPER_SUBJECTS, "subjects_rate": PAPER_SUBJECTS_RATE},
+        "users_rate_on_paper_objects": None if subjects is None else paper_objects_rate(subjects),
+        "wall_s": run_.report.wall_s,
+    }
+    (directory / "laser-experiment.json").write_text(json.dumps(report, indent=2))
+    return report
+
+
+def paper_objects_rate(evaluation: LaserEvaluation) -> float | None:
+    """The success rate over the objects the paper's test subjects dragged (C, A, F, G, K, J)."""
+    chosen = [o for o in evaluation.objects if o.object_id in PAPER_SUBJECTS]
+    trials = sum(o.trials for o in chosen)
+    return sum(o.successes for o in chosen) / trials if trials else None
+
+
+def table_rows(evaluations: dict[str, LaserEvaluation]) -> list[tuple[str, ...]]:
+    """One row of COLUMNS per object, in the developer's order."""
+    developer = {o.object_id: o for o in evaluations["developer"].objects}
+    subjects = {o.object_id: o for o in evaluations["subjects"].objects} if "subjects" in evaluations else {}
+    rows = []
+    for object_id, dev in developer.items():
+        user = subjects.get(object_id)
+        paper_user = PAPER_SUBJECTS.get(object_id)
+        rows.append((
+            f"{object_id} {OBJECTS[object_id].name}" if object_id in OBJECTS else object_id,
+            "grasped" if dev.successes == dev.trials else "failed",
+            "-" if dev.paper_rate is None else ("grasped" if dev.paper_rate == 1.0 else "failed"),
+            "-" if user is None else f"{user.successes}/{user.trials} ({user.rate:.0%})",
+            "-" if paper_user is None else f"{paper_user:.1%}",
+            _failures(dev, user),
+        ))
+    return rows
+
+
+def _failures(dev: ObjectSuccess, user: ObjectSuccess | None) -> str:
+    parts = [f"developer: {k}" for k in dev.failures]
+    if user is not None:
+        parts += [f"{k} x{n}" for k, n in user.failures.items()]
+    return "; ".join(parts)
+
+
+def print_table(evaluations: dict[str, LaserEvaluation], rows: list[tuple[str, ...]]) -> None:
+    """The per-object table and the overall rates beside the paper's."""
+    table = Table(title="Laser one-drag grasps: simulation beside Shintani et al. 2021 (Sec. 4.2, 4.3)")
+    for column in COLUMNS:
+        table.add_column(column, justify="left" if column in ("object", "failures") else "right")
+    for row in rows:
+        table.add_row(*row)
+    out.print(table)
+    dev = evaluations["developer"]
+    out.print(f"developer (ideal user): {dev.successes} of {dev.trials} grasped ({dev.rate:.1%}); "
+              f"paper: 11 of 12 ({dev.paper_rate:.1%} over these objects)")
+    subjects = evaluations.get("subjects")
+    if subjects is not None:
+        on_paper = paper_objects_rate(subjects)
+        out.print(f"simulated users: {subjects.successes} of {subjects.trials} grasped ({subjects.rate:.1%}); "
+                  + ("" if on_paper is None else f"on the paper's six objects {on_paper:.1%}; ")
+                  + f"paper's subjects: {PAPER_SUBJECTS_RATE:.1%}")
+
+
+def plot_table(rows: list[tuple[str, ...]], path: Path, seed: int, users: int) -> None:
+    """The table as a PNG."""
+    fig, ax = plt.subplots(figsize=(13, 0.45 * len(rows) + 1.2), dpi=100)
+    ax.axis("off")
+    cells = ax.table(cellText=[list(r) for r in rows], colLabels=list(COLUMNS), loc="center", cellLoc="left",
+                     colWidths=[0.17, 0.09, 0.08, 0.1, 0.09, 0.47])
+    cells.auto_set_font_size(False)
+    cells.set_fontsize(8)
+    cells.scale(1.0, 1.3)
+    ax.set_title(f"Laser one-drag grasps (seed {seed}, {users} simulated users) beside the paper")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

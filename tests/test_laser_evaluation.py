@@ -1,0 +1,64 @@
+"""The laser experiment's evaluation: per-object success by population, failure kinds, the paper's table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from consumers.laser import LaserEvaluationConsumer
+from consumers.laser.evaluation import NO_RESULT, PAPER_SUBJECTS_RATE, failure_kind
+from eventlog.experiment_laser import paper_objects_rate, plot_table, table_rows
+from schemas import Header, TrialStart, topics
+from schemas.laser import LaserGraspResult
+
+
+def _trial(trial: int, object_id: str) -> TrialStart:
+    return TrialStart(header=Header(trial, trial * 10), trial=trial, scenario="laser", object_id=object_id,
+                      drag_mode="left")
+
+
+def _result(trial: int, object_id: str, success: bool, reason: str = "") -> LaserGraspResult:
+    return LaserGraspResult(header=Header(trial, trial * 10 + 5), trial=trial, object_id=object_id, mode="left",
+                            success=success, reason=reason, stage="done" if success else "lift")
+
+
+@pytest.fixture()
+def evaluations():
+    consumer = LaserEvaluationConsumer()
+    outcomes = {  # object: ideal user, then three simulated users
+        "G": [True, True, False, True],
+        "L": [False, False, True, False],
+    }
+    trial = 0
+    for object_id, runs in outcomes.items():
+        for k, ok in enumerate(runs):
+            consumer.on_event(topics.TRIAL, _trial(trial, object_id))
+            if not (object_id == "L" and k == 3):  # that user never released the button: no result
+                reason = "" if ok else ("emergency stop: the hand touched the base" if k == 0 else
+                                        "slipped: the object is not between the fingers (rose 1.0 cm)")
+                consumer.on_event(topics.LASER_RESULT, _result(trial, object_id, ok, reason))
+            trial += 1
+    return {e.population: e for _, e in consumer.finish()}
+
+
+def test_the_first_trial_of_each_object_is_the_developer(evaluations) -> None:
+    dev, users = evaluations["developer"], evaluations["subjects"]
+    assert (dev.trials, dev.successes) == (2, 1) and dev.paper_rate == pytest.approx(0.5)
+    assert [(o.object_id, o.successes, o.trials, o.paper_rate) for o in dev.objects] == [("G", 1, 1, 1.0),
+                                                                                          ("L", 0, 1, 0.0)]
+    assert dev.objects[1].failures == {"emergency stop": 1}
+    assert (users.trials, users.successes, users.paper_rate) == (6, 3, PAPER_SUBJECTS_RATE)
+    g, l = users.objects
+    assert g.failures == {"slipped": 1} and g.rate == pytest.approx(2 / 3) and g.paper_rate == 1.0
+    assert l.failures == {failure_kind(NO_RESULT): 1, "slipped": 1} and l.paper_rate is None
+
+
+def test_the_table_beside_the_paper(evaluations, tmp_path: Path) -> None:
+    rows = table_rows(evaluations)
+    assert rows[0] == ("G sponge", "grasped", "grasped", "2/3 (67%)", "100.0%", "slipped x1")
+    assert rows[1][:5] == ("L game controller", "failed", "failed", "1/3 (33%)", "-")
+    assert rows[1][5].startswith("developer: emergency stop")
+    assert paper_objects_rate(evaluations["subjects"]) == pytest.approx(2 / 3)
+    plot_table(rows, tmp_path / "table.png", seed=0, users=3)
+    assert (tmp_path / "table.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
