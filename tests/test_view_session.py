@@ -53,3 +53,31 @@ def test_the_true_grasp_lies_on_the_point_cloud(recording: tuple[Path, ChunkStor
     world = cloud @ camera.R.T + camera.t
     grasp = np.array([truth.grasp_position.x, truth.grasp_position.y, truth.grasp_position.z])
     assert np.linalg.norm(world - grasp, axis=1).min() < 0.01
+
+
+def test_laser_drag_splits_as_the_grasp_counted(tmp_path: Path) -> None:
+    from consumers import ConsumerGraph
+    from consumers.laser.drag import LaserDrag
+    from consumers.laser.grasp import LaserGraspPose
+    from producers.laser_session import laser_session
+    from schemas import LaserGrasp
+
+    graph = ConsumerGraph([LaserDrag(), LaserGraspPose()])
+    grasps: list[LaserGrasp] = []
+    with LogWriter(tmp_path / "laser.mcap") as w:
+        for topic, event in laser_session(2, objects="A"):
+            w.write(topic, event)
+            for out_topic, out in graph.feed(topic, event):
+                w.write(out_topic, out)
+                if isinstance(out, LaserGrasp):
+                    grasps.append(out)
+    convert([tmp_path / "laser.mcap"], tmp_path / "laser.rrd")
+    store = RrdReader(tmp_path / "laser.rrd").stream().collect()
+    sizes = {}
+    for part in ("inliers", "outliers"):
+        entity = f"/world/laser/drag/{part}"
+        table = store.reader(index="sim_time", contents=entity).to_arrow_table()
+        name = f"{entity}:Points3D:positions"  # absent when every row was empty
+        sizes[part] = sum(len(row) for row in table.column(name).to_pylist() if row) if name in table.column_names else 0
+    assert len(grasps) == 1 and grasps[0].found and grasps[0].outliers > 0
+    assert sizes == {"inliers": grasps[0].points - grasps[0].outliers, "outliers": grasps[0].outliers}
