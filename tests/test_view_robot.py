@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
 import numpy as np
 import pytest
 from rerun.chunk import ChunkStore, RrdReader
@@ -39,7 +37,8 @@ def store(tmp_path_factory: pytest.TempPathFactory) -> ChunkStore:
 
 
 def translations(store: ChunkStore, entity: str) -> np.ndarray:
-    column = store.reader(index="sim_time", contents=entity).to_arrow_table().column(f"{entity}:Transform3D:translation")
+    table = store.reader(index="sim_time", contents=entity).to_arrow_table()
+    column = table.column(f"{entity}:Transform3D:translation")
     return np.array([row[0] for row in column.to_pylist()])
 
 

@@ -78,6 +78,7 @@ def test_laser_drag_splits_as_the_grasp_counted(tmp_path: Path) -> None:
         entity = f"/world/laser/drag/{part}"
         table = store.reader(index="sim_time", contents=entity).to_arrow_table()
         name = f"{entity}:Points3D:positions"  # absent when every row was empty
-        sizes[part] = sum(len(row) for row in table.column(name).to_pylist() if row) if name in table.column_names else 0
+        rows = table.column(name).to_pylist() if name in table.column_names else []
+        sizes[part] = sum(len(row) for row in rows if row)
     assert len(grasps) == 1 and grasps[0].found and grasps[0].outliers > 0
     assert sizes == {"inliers": grasps[0].points - grasps[0].outliers, "outliers": grasps[0].outliers}

@@ -27,7 +27,8 @@ def blueprint(entities: Iterable[str]) -> rrb.Blueprint:
     if _roots(entities, IMAGE, 1):
         side.append(rrb.Spatial2DView(origin=IMAGE, name="Kinect depth and scores"))
     side.extend(rrb.Spatial2DView(origin=root, name=root) for root in _roots(entities, "images", 1))
-    plots = [rrb.TimeSeriesView(origin=root, name=root.removeprefix(PLOTS + "/")) for root in _roots(entities, PLOTS, 1)]
+    plots = [rrb.TimeSeriesView(origin=root, name=root.removeprefix(PLOTS + "/"))
+             for root in _roots(entities, PLOTS, 1)]
     if plots:
         side.append(rrb.Tabs(*plots))
     texts: list[rrb.View] = [rrb.TextLogView(origin=LOG, name="logs")] if _roots(entities, LOG, 1) else []

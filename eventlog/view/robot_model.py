@@ -58,7 +58,8 @@ class RobotBody:
         self.frame_name, self._frame = FRAMES[robot]
         self.base = [0.0, 0.0, 0.0]
         """The base pose (x, y, yaw) last set."""
-        self._frame_pose: tuple[tuple[float, ...], LinkPose] = ((), LinkPose(BASE, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)))
+        self._frame_pose: tuple[tuple[float, ...], LinkPose] = ((), LinkPose(BASE, (0.0, 0.0, 0.0),
+                                                                              (0.0, 0.0, 0.0, 1.0)))
 
     def frame_pose(self) -> LinkPose:
         """The robot frame (Sigma_R) in the world for the base pose last set."""
@@ -66,7 +67,8 @@ class RobotBody:
         if base != self._frame_pose[0]:
             t = self._frame(base)
             q = quaternion(t[:3, :3])
-            self._frame_pose = base, LinkPose(BASE, (float(t[0, 3]), float(t[1, 3]), float(t[2, 3])), (q.x, q.y, q.z, q.w))
+            translation = (float(t[0, 3]), float(t[1, 3]), float(t[2, 3]))
+            self._frame_pose = base, LinkPose(BASE, translation, (q.x, q.y, q.z, q.w))
         return self._frame_pose[1]
 
     def link_name(self, link: int) -> str:

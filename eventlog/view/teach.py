@@ -105,7 +105,8 @@ def grasp_point(scene: Scene, message: LogMessage, event: GraspPoint) -> None:
         for root in (GRASPS_2D, GRASPS_3D):
             scene.log(entity_path(root, event.source), rr.Clear(recursive=True))
         scene.log(entity_path(LOG, "grasps", event.source),
-                  rr.TextLog(f"trial {event.trial}: no {event.source} grasp: {event.reason}", level=rr.TextLogLevel.WARN))
+                  rr.TextLog(f"trial {event.trial}: no {event.source} grasp: {event.reason}",
+                             level=rr.TextLogLevel.WARN))
         return
     p = event.position
     draw_grasp(scene, entity_path(GRASPS_3D, event.source), entity_path(GRASPS_2D, event.source),
