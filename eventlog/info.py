@@ -21,16 +21,21 @@ def describe(path: str | Path) -> dict[str, Any]:
         duration = (end - start) / 1e9
         counts = stats.channel_message_counts if stats else {}
         recording = next((json_values(m.metadata) for m in contents.metadata if m.name == RECORDING_METADATA), {})
+        losses = {topic: {k: v for k, v in values.items() if k in LOSS_FIELDS and v}
+                  for topic, values in recording.items() if isinstance(values, dict)}
         topics = []
         for channel in sorted(contents.channels.values(), key=lambda c: c.topic):
             schema = contents.schemas.get(channel.schema_id)
             count = counts.get(channel.id, 0)
-            losses = {k: v for k, v in recording.get(channel.topic, {}).items() if k in LOSS_FIELDS and v}
             topics.append({"topic": channel.topic, "schema": schema.name if schema else "",
                            "schema_encoding": schema.encoding if schema else "",
                            "message_encoding": channel.message_encoding, "messages": count,
                            "rate_hz": round((count - 1) / duration, 2) if count > 1 and duration > 0 else None,
-                           "losses": losses})
+                           "losses": losses.get(channel.topic, {})})
+        for topic in sorted(set(losses) - {t["topic"] for t in topics}):  # nothing written: all lost or invalid
+            topics.append({"topic": topic, "schema": recording[topic].get("schema", ""), "schema_encoding": "",
+                           "message_encoding": "", "messages": 0, "rate_hz": None, "losses": losses[topic]})
+        topics.sort(key=lambda t: t["topic"])
         return {
             "path": str(path),
             "size_bytes": Path(path).stat().st_size,
