@@ -27,7 +27,7 @@ class Intrinsics:
     @classmethod
     def from_calibration(cls, calib: CameraCalibration) -> Intrinsics:
         k = calib.K
-        if len(k) != 9 or k[0] <= 0 or k[4] <= 0:
+        if len(k) != 9 or not np.all(np.isfinite(k)) or k[0] <= 0 or k[4] <= 0:
             raise InputError(f"camera calibration K={k} is not a pinhole matrix")
         return cls(fx=k[0], fy=k[4], cx=k[2], cy=k[5], width=calib.width, height=calib.height)
 
@@ -40,8 +40,10 @@ class Intrinsics:
         return np.array([(u - self.cx) * z / self.fx, (v - self.cy) * z / self.fy, z])
 
     def project(self, p: np.ndarray) -> tuple[float, float, float]:
-        """Pixel (u, v) and depth z of a camera-frame point."""
+        """Pixel (u, v) and depth z of a camera-frame point; an error when it is not in front."""
         z = float(p[2])
+        if not z > 0:
+            raise InputError(f"point {np.round(p, 4).tolist()} is not in front of the camera")
         return float(self.fx * p[0] / z + self.cx), float(self.fy * p[1] / z + self.cy), z
 
 
@@ -49,8 +51,8 @@ def rotation_matrix(q: Quaternion) -> np.ndarray:
     """The 3x3 rotation of a (not necessarily unit) quaternion."""
     x, y, z, w = q.x, q.y, q.z, q.w
     n = x * x + y * y + z * z + w * w
-    if n == 0.0:
-        raise InputError("rotation quaternion is zero")
+    if not (np.isfinite(n) and n > 1e-12):
+        raise InputError(f"rotation quaternion ({x}, {y}, {z}, {w}) is zero or not finite")
     s = 2.0 / n
     return np.array([
         [1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
@@ -68,8 +70,10 @@ class Rigid:
 
     @classmethod
     def from_transform(cls, tf: FrameTransform) -> Rigid:
-        tr = tf.translation
-        return cls(rotation_matrix(tf.rotation), np.array([tr.x, tr.y, tr.z]))
+        t = vector(tf.translation)
+        if not np.all(np.isfinite(t)):
+            raise InputError(f"transform {tf.parent_frame_id} -> {tf.child_frame_id} has a non-finite translation")
+        return cls(rotation_matrix(tf.rotation), t)
 
     def apply(self, p: np.ndarray) -> np.ndarray:
         return self.R @ p + self.t

@@ -169,11 +169,11 @@ class TeachEvaluator(TeachConsumer):
             errors_var = [_distance_cm(g, user[g.trial]) for g in found]
             errors_base = [_distance_cm(self.grasps["baseline"][t], user[t]) for t in fit.test
                            if t in self.grasps["baseline"]]
-            if not errors_var or not errors_base:
+            if not errors_var or not errors_base or np.mean(errors_base) == 0.0:
                 continue
             base.append(float(np.mean(errors_base)))
             var.append(float(np.mean(errors_var)))
-            ratio.append(var[-1] / base[-1] if base[-1] > 0 else float("inf"))
+            ratio.append(var[-1] / base[-1])
             not_found.append(len(predicted) - len(found))
         if not base:
             return None

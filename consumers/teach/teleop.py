@@ -64,6 +64,7 @@ class Teleoperation(TeachConsumer):
         self.target: tuple[np.ndarray, float] | None = None
         self.closed = False
         self.reported = False
+        self.reported_bad_frame = False
         self.position_filter.reset()
         self.direction_filter.reset()
 
@@ -104,8 +105,15 @@ class Teleoperation(TeachConsumer):
             return []
         if self.leap is None or self.proposal is None:
             return self._unready(topic, frame.header.stamp_ns)
-        palm = self.position_filter.step(vector(frame.palm_position))
-        direction = self.direction_filter.step(vector(frame.palm_direction))
+        raw_palm, raw_direction = vector(frame.palm_position), vector(frame.palm_direction)
+        if not (np.all(np.isfinite(raw_palm)) and np.all(np.isfinite(raw_direction))):
+            if self.reported_bad_frame:
+                return []
+            self.reported_bad_frame = True
+            return [self.skip(topic, "hand frame with a non-finite palm position or direction is ignored "
+                                     "(reported once a trial)", frame.header.stamp_ns)]
+        palm = self.position_filter.step(raw_palm)
+        direction = self.direction_filter.step(raw_direction)
         displacement = self.leap.R @ palm / 1000.0
         pointing = self.leap.R @ direction
         yaw = math.atan2(pointing[1], pointing[0])
@@ -128,9 +136,12 @@ class Teleoperation(TeachConsumer):
             return [self.skip(topic, f"{missing}, cannot project the user's grasp", stamp)]
         if self.target is None:
             self.target = (vector(self.proposal.position), self.proposal.theta)
-        self.closed = True
         position, theta = self.target
-        u, v, z = self.camera.image(position)
+        try:
+            u, v, z = self.camera.image(position)
+        except InputError as e:
+            return [self.skip(topic, f"the gripper target cannot be labelled: {e}", stamp)]
+        self.closed = True
         header = self.header(USER_GRASP, stamp, self.camera.world_frame)
         grasp = self.camera.grasp(header, self.trial, "user", u, v, z, theta)
         return [self._command("close_gripper", stamp), (USER_GRASP, grasp)]
