@@ -16,7 +16,7 @@ from consumers.robots.manipulator import MobileManipulator, max_reach
 from consumers.robots.planning import MobileParams, plan_grasp
 from consumers.robots.sim import connect, disconnect
 from producers.laser_session import laser_session
-from schemas import Header, topics
+from schemas import FrameTransform, Header, ObjectTruth, Pose, Quaternion, Vector3, topics
 from schemas.laser import LaserGrasp, LaserGraspResult
 
 
@@ -84,6 +84,18 @@ def test_a_grasp_without_object_truth_or_instruction_is_reported() -> None:
     assert [(r.trial, r.success, r.stage) for r in results] == [(2, False, "instruction"), (3, False, "instruction")]
     assert results[0].reason == "points are collinear: no plane"
     assert results[1].reason.startswith("no object truth")
+
+
+def test_a_broken_pan_tilt_pose_leaves_the_grasp_without_a_world_pose() -> None:
+    robot = MobileGrasp()
+    truth = ObjectTruth(header=Header(0, 0, "world"), trial=0, object_id="J", name="wrapping container",
+                        pose=Pose(Vector3(0.5, 0.0, 0.28)), size=Vector3(0.3, 0.05, 0.05))
+    broken = FrameTransform(header=Header(0, 0, "world"), parent_frame_id="world", child_frame_id="laser",
+                            translation=Vector3(0.0, 0.0, 1.0), rotation=Quaternion(0.0, 0.0, 0.0, 0.0))
+    out = list(robot.on_event(topics.LASER_POSE, broken)) + list(robot.on_event(topics.TRUTH_OBJECT, truth))
+    out += robot.on_event(topics.LASER_GRASP, _grasp((0.5, 0.0, 0.3), DOWN))
+    (result,) = _results(out + list(robot.finish()))
+    assert not result.success and "pan-tilt pose is unknown" in result.reason
 
 
 def _run_session(object_id: str, seed: int) -> list[tuple[str, object]]:

@@ -90,3 +90,12 @@ def test_an_unreachable_target_stops_the_arm_with_its_error() -> None:
 def test_replaying_the_teach_arm_gives_identical_events(outputs) -> None:
     again = _run(_events())
     assert [msgspec.json.encode(e) for _, e in again] == [msgspec.json.encode(e) for _, e in outputs]
+
+
+def test_a_broken_teleoperation_target_stops_the_arm_without_a_target() -> None:
+    events = _events()[:3]
+    broken = events[2][1]
+    events[2] = (TEACH_COMMAND, msgspec.structs.replace(broken, target=Pose(Vector3(0.1, 0.0, 0.3),
+                                                                             Quaternion(0.0, 0.0, 0.0, 0.0))))
+    commands = [e for t, e in _run(events) if t == topics.TEACH_ARM_EXECUTED]
+    assert [(c.kind, c.target) for c in commands][1] == ("stop", None)

@@ -7,12 +7,12 @@ from collections.abc import Iterable, Mapping
 import msgspec
 import numpy as np
 
-from schemas import Event, FrameTransform, Pose, topics
+from schemas import Event, FrameTransform, Header, Pose, topics
 from schemas.laser import DragPoints, LaserGrasp
 
 from ..base import Consumer, Output
 from .instruction import Instruction, InstructionParams, drag_rng, instruct
-from .transforms import array, homogeneous, matrix_pose, quaternion, transform_matrix, vector3
+from .transforms import checked_transform, homogeneous, matrix_pose, quaternion, vector3
 
 
 class LaserGraspPose(Consumer):
@@ -34,7 +34,7 @@ class LaserGraspPose(Consumer):
 
     def on_event(self, topic: str, event: Event) -> Iterable[Output]:
         if isinstance(event, FrameTransform):
-            self._world_from_laser = transform_matrix(event)
+            self._world_from_laser = checked_transform(event)
             return ()
         if not isinstance(event, DragPoints):
             return ()
@@ -45,7 +45,9 @@ class LaserGraspPose(Consumer):
         return [(topics.LASER_GRASP, grasp)]
 
 
-def _grasp_event(result: Instruction, drag: DragPoints, world_from_laser: np.ndarray | None, header) -> LaserGrasp:
+def _grasp_event(result: Instruction, drag: DragPoints, world_from_laser: np.ndarray | None,
+                 header: Header) -> LaserGrasp:
+    """The grasp event of one drag's instruction; the world pose needs the pan-tilt pose."""
     rot = result.rotation
     pose = Pose(vector3(result.grasp_point), quaternion(rot)) if rot is not None else Pose(vector3(result.grasp_point))
     world_pose = None

@@ -47,6 +47,15 @@ def transform_matrix(tf: FrameTransform) -> np.ndarray:
     return homogeneous(rotation(tf.rotation), array(tf.translation))
 
 
+def checked_transform(tf: FrameTransform) -> np.ndarray | None:
+    """The 4x4 transform of a FrameTransform, or None when it is not finite or its quaternion is zero."""
+    q, t = tf.rotation, tf.translation
+    values = np.array([q.x, q.y, q.z, q.w, t.x, t.y, t.z], dtype=float)
+    if not np.all(np.isfinite(values)) or not np.any(values[:4]):
+        return None
+    return transform_matrix(tf)
+
+
 def matrix_pose(t: np.ndarray) -> Pose:
     """A 4x4 transform as a Pose."""
     return Pose(vector3(t[:3, 3]), quaternion(t[:3, :3]))

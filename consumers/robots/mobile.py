@@ -12,11 +12,12 @@ from collections.abc import Iterable, Mapping
 import msgspec
 import numpy as np
 
+from producers.scenes.objects import OBJECTS
 from schemas import Event, FrameTransform, JointState, ObjectTruth, RobotCommand, TrialStart, topics
 from schemas.laser import LaserGrasp, LaserGraspResult
 
 from ..base import Consumer, Output
-from ..laser.transforms import matrix_pose, pose_matrix, transform_matrix
+from ..laser.transforms import checked_transform, matrix_pose, pose_matrix
 from .execution import NAMES, Outcome, WorldRun
 from .manipulator import MobileManipulator
 from .planning import MobileParams, Plan, plan_grasp
@@ -46,7 +47,7 @@ class MobileGrasp(Consumer):
 
     def on_event(self, topic: str, event: Event) -> Iterable[Output]:
         if isinstance(event, FrameTransform):
-            self._world_from_laser = transform_matrix(event)
+            self._world_from_laser = checked_transform(event)
         elif isinstance(event, TrialStart):
             return self._flush(before=event.trial)
         elif isinstance(event, ObjectTruth):
@@ -90,10 +91,14 @@ class MobileGrasp(Consumer):
         plan = plan_grasp(self._planning_arm(), pose_matrix(grasp.pose), self._world_from_laser, self.params)
         if not plan.found:
             return [self._result(grasp, Outcome(reason=plan.reason, stage=plan.stage), plan, t0)]
+        truth = self._truth[grasp.trial]
+        if truth.object_id not in OBJECTS:
+            return [self._result(grasp, Outcome(reason=f"unknown object {truth.object_id!r} in the truth: no world "
+                                                       "to act in", stage="instruction"), plan, t0)]
         if self._world_client is None:
             self._world_client = connect(self.params.time_step_s)
         rng = np.random.default_rng(np.random.SeedSequence([self.params.seed, grasp.trial]))
-        outcome = WorldRun(self._world_client, self.params, self._truth[grasp.trial], rng).execute(plan)
+        outcome = WorldRun(self._world_client, self.params, truth, rng).execute(plan)
         outputs: list[Output] = []
         for c in outcome.commands:
             target = None if c.target is None else matrix_pose(c.target)

@@ -87,9 +87,7 @@ class TeachArm(Consumer):
             outputs += self._move(target, event.header.stamp_ns, round(self.params.move_s * 1e9), own=True)
         elif isinstance(event, RobotCommand) and event.robot == ROBOT and event.trial == self._trial:
             if event.kind == "move_to" and event.target is not None:
-                target = homogeneous(rotation(event.target.orientation) @ down_pose(np.zeros(3), 0.0)[:3, :3],
-                                     array(event.target.position) + [0.0, 0.0, self.params.grasp_height_m])
-                outputs += self._move(target, event.header.stamp_ns, 0, own=False)
+                outputs += self._move(self._grasp_target(event.target), event.header.stamp_ns, 0, own=False)
             elif event.kind == "close_gripper":
                 self._arm.squeeze(self.params.close_speed_mps, self.params.grip_force_n)
                 outputs.append(self._command("close_gripper", event.header.stamp_ns, None, self.params.grip_force_n))
@@ -117,9 +115,22 @@ class TeachArm(Consumer):
         self._now_ns, self._steps, self._path = stamp_ns, 0, None
         self._settle_until = stamp_ns
 
+    def _grasp_target(self, pose: Pose) -> np.ndarray:
+        """Sigma_G for a teleoperation target: its yaw on the straight-down gripper, raised to grasp height;
+        NaN where the pose is not finite or its quaternion is zero."""
+        q, p = pose.orientation, pose.position
+        values = np.array([q.x, q.y, q.z, q.w, p.x, p.y, p.z], dtype=float)
+        if not np.all(np.isfinite(values)) or not np.any(values[:4]):
+            return np.full((4, 4), np.nan)
+        return homogeneous(rotation(q) @ down_pose(np.zeros(3), 0.0)[:3, :3],
+                           array(p) + [0.0, 0.0, self.params.grasp_height_m])
+
     def _move(self, target: np.ndarray, stamp_ns: int, duration_ns: int, own: bool) -> list[Output]:
-        """Start a joint motion to the IK solution of ``target``; a target IK cannot reach stops the arm."""
+        """Start a joint motion to the IK solution of ``target``; a target IK cannot reach stops the arm
+        (the stop carries the target and the IK position error), so does one that is not finite (no target)."""
         arm = self._arm
+        if not np.all(np.isfinite(target)):
+            return [self._command("stop", stamp_ns, None, 0.0)]
         start = arm.arm_q()
         solution = arm.ik(target, self._path[1] if self._path is not None else start)
         arm.set_arm(start)
