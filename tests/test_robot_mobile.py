@@ -98,6 +98,23 @@ def test_a_broken_pan_tilt_pose_leaves_the_grasp_without_a_world_pose() -> None:
     assert not result.success and "pan-tilt pose is unknown" in result.reason
 
 
+def test_a_far_grasp_drives_the_base_first() -> None:
+    robot = MobileGrasp()
+    truth = ObjectTruth(header=Header(0, 0, "world"), trial=0, object_id="I", name="measuring tape",
+                        pose=Pose(Vector3(0.9, 0.3, 0.22)), size=Vector3(0.044, 0.068, 0.068))
+    out = list(robot.on_event(topics.TRUTH_OBJECT, truth))
+    out += robot.on_event(topics.LASER_POSE, FrameTransform(header=Header(0, 0, "world"), parent_frame_id="world",
+                                                            child_frame_id="laser", translation=Vector3(0.0, 0.0, 0.0),
+                                                            rotation=Quaternion(0.0, 0.0, 0.0, 1.0)))
+    out += robot.on_event(topics.LASER_GRASP, _grasp((0.9, 0.3, 0.3), DOWN))
+    (result,) = _results(out)
+    assert result.base_travel_m > 0.2 and result.stage != "reach", result.reason
+    xs = [e.position[0] for t, e in out if t == topics.MOBILE_JOINTS]
+    assert xs[0] < xs[-1] and len(set(xs)) > 5
+    for _, event in out:
+        msgspec.json.encode(event)
+
+
 def _run_session(object_id: str, seed: int) -> list[tuple[str, object]]:
     graph = ConsumerGraph([LaserDrag(), LaserGraspPose(), MobileGrasp()])
     out = [o for topic, event in laser_session(seed, object_id, 0) for o in graph.feed(topic, event)]

@@ -157,7 +157,7 @@ class WorldRun:
         duration = max(distance / p.drive_speed_mps, abs(turn) / p.turn_speed_radps, p.time_step_s)
         steps = max(1, round(duration / p.time_step_s))
         delta = np.array([actual[0] - start[0], actual[1] - start[1], turn])
-        self.base_velocity = tuple(delta / (steps * p.time_step_s))
+        self.base_velocity = tuple(float(v) for v in delta / (steps * p.time_step_s))
         for k in range(1, steps + 1):
             self._set_base(start + delta * (k / steps))
             self._step()
