@@ -30,18 +30,16 @@ def play(path: str | Path, session: zenoh.Session, *, rate: float = 1.0, topics:
         while not stop.is_set():
             wall0 = time.monotonic()
             start_ns = first_ns + int(start_s * 1e9)
+            sent_before = sent
             for m in reader.messages(topics, start_ns=start_ns, raw=True):
-                if rate > 0:
-                    delay = (m.log_time - start_ns) / 1e9 / rate - (time.monotonic() - wall0)
-                    if delay > 0 and stop.wait(delay):
-                        break
-                elif stop.is_set():
+                delay = (m.log_time - start_ns) / 1e9 / rate - (time.monotonic() - wall0) if rate > 0 else 0.0
+                if stop.wait(delay) if delay > 0 else stop.is_set():
                     break
                 publisher.publish_bytes(m.topic, m.data, m.schema, m.encoding)
                 sent += 1
                 if on_message is not None:
                     on_message(m.topic)
-            if not loop:
+            if not loop or sent == sent_before:  # a pass with nothing to play would loop forever
                 break
     publisher.close()
     return sent
