@@ -129,16 +129,22 @@ def cell_sums(integral: np.ndarray, cell: int) -> np.ndarray:
     """Sums (H-cell+1, W-cell+1) of every cell x cell window, indexed by its top-left pixel:
     four lookups in the integral image."""
     c = cell
-    s = integral[c:, c:] - integral[:-c, c:] - integral[c:, :-c] + integral[:-c, :-c]
-    return s.astype(np.float32)
+    right = cv2.subtract(integral[c:, c:], integral[:-c, c:])
+    left = cv2.subtract(integral[c:, :-c], integral[:-c, :-c])
+    out = np.empty(right.shape, np.float32)
+    cv2.subtract(right, left, dst=out, dtype=cv2.CV_32F)
+    return out
 
 
 def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
-                           region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+                           region: tuple[int, int, int, int] | None = None,
+                           out: np.ndarray | None = None) -> np.ndarray:
     """Dense descriptors (grid*grid*B, h, w), channel-first, of the pixels of ``region`` =
     (u0, v0, u1, v1) (default the whole image). Component ``k * B + b`` is the sum of bin b's
     votes over cell k of the grid*grid patch centred on the pixel (cells row-major); each
-    descriptor is L2-normalised. Cells reaching outside the image count no votes."""
+    descriptor is L2-normalised. Cells reaching outside the image count no votes. ``out``, a
+    float32 array of the result's shape, is filled and returned instead of a new one (a caller
+    describing frame after frame saves the page faults of a fresh 100+ MB array)."""
     b, h, w = votes.shape
     u0, v0, u1, v1 = region if region is not None else (0, 0, w, h)
     rh, rw = v1 - v0, u1 - u0
@@ -157,18 +163,23 @@ def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
         norm2 += energy[top:top + rh, left:left + rw]
     inv = np.zeros_like(norm2)
     np.divide(1.0, np.sqrt(norm2), out=inv, where=norm2 > 0)
-    out = np.empty((len(offsets), b, rh, rw), np.float32)
+    shape = (len(offsets) * b, rh, rw)
+    if out is None:
+        out = np.empty(shape, np.float32)
+    elif out.shape != shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a contiguous float32 array of shape {shape}")
+    cells = out.reshape(len(offsets), b, rh, rw)
     for c, (top, left) in enumerate(offsets):
         for k in range(b):
-            cv2.multiply(sums[k][top:top + rh, left:left + rw], inv, dst=out[c, k])
-    return out.reshape(len(offsets) * b, rh, rw)
+            cv2.multiply(sums[k][top:top + rh, left:left + rw], inv, dst=cells[c, k])
+    return out
 
 
 def finddd(depth: np.ndarray, intr: Intrinsics, params: FindddParams,
-           region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+           region: tuple[int, int, int, int] | None = None, out: np.ndarray | None = None) -> np.ndarray:
     """FINDDD descriptors (params.dims, h, w), channel-first, of ``region`` (u0, v0, u1, v1) of a depth image
     in metres (0 = missing), or of every pixel."""
     normals, valid = surface_normals(depth, intr, params.smooth, params.step)
     centres, spacing = hemisphere_bins(params.rings)
     votes = soft_votes(normals, valid, centres, spacing)
-    return descriptors_from_votes(votes, params.cell, params.grid, region)
+    return descriptors_from_votes(votes, params.cell, params.grid, region, out)
