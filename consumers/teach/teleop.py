@@ -1,5 +1,13 @@
 """Leap Motion teleoperation: the filtered, scaled hand moves the gripper from the robot's proposal;
-a finger tap closes it, and that gripper pose is the user's grasp label X = (u, v, z, theta)."""
+a finger tap closes it, and that gripper pose is the user's grasp label X = (u, v, z, theta).
+
+Per trial, each Leap frame's palm position (mm) and palm direction go through a causal first-order
+Butterworth low-pass (cut-off 0.5, paper Sec. 2.1; state carried frame to frame). With R the
+Leap -> world rotation of the Leap pose (world displacement m = R l / 1000), the gripper target is
+    position = proposal + 0.5 R (palm - palm at the trial's first frame) / 1000
+    theta    = proposal theta + (yaw - yaw at the first frame),  yaw = atan2 of R direction in xy.
+The key tap sends ``close_gripper`` and projects the gripper pose into the image as the label.
+"""
 
 from __future__ import annotations
 
