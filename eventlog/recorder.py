@@ -23,6 +23,7 @@ from schemas import Header, InvalidMessage, lookup, topics
 from .bus import KEY_ROOT, schema_of
 from .codec import decode, encode
 from .errors import EventlogError
+from .latency import LatencyHistogram
 from .log_size import SizeLimitReached, file_size_limit, metadata_size
 from .log_writer import LogWriter, session_metadata
 
@@ -37,6 +38,8 @@ WAKE_SECONDS = FLUSH_SECONDS / 4
 PROGRESS_KEY = "_eventlog/recorder/progress"
 """Where the recorder publishes how many samples it has taken off the bus (for flow control)."""
 RECORDING_METADATA = "recording"
+RECORDER_METADATA = "recorder"
+"""The recorder's own figures: write latency percentiles, peak queue fill."""
 STOPPED_AFTER_S = 1.0
 """A topic silent this long (or ten of its periods, when longer) as recording ends has stopped."""
 
@@ -103,8 +106,13 @@ class Recorder:
         self._on_stop = on_stop
         self._finished = False
         self._stopped_ns: int | None = None
+        self.write_latency = LatencyHistogram()
+        """Zenoh receive -> the chunk holding the sample flushed to the file (an upper bound when a chunk
+        closes early, by size or span, inside the flush period)."""
+        self._unflushed: list[int] = []
+        self.peak_queued_bytes = 0
         self._writer = LogWriter(self.output, size_limit=file_size_limit())
-        self._writer.reserve = metadata_size(RECORDING_METADATA, {}) + RESERVE_SLACK
+        self._writer.reserve = metadata_size(RECORDING_METADATA, {}) + metadata_size(RECORDER_METADATA, {}) + RESERVE_SLACK
         self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
         self._writer.flush()  # header and session on disk before any sample: a killed recorder leaves a valid start
         self._progress = session.declare_publisher(PROGRESS_KEY)
@@ -134,6 +142,7 @@ class Recorder:
             else:
                 self._queue.append(_Sample(key, sample.payload.to_bytes(), message_encoding, schema, received))
                 self._queued_bytes += size
+                self.peak_queued_bytes = max(self.peak_queued_bytes, self._queued_bytes)
                 self._ready.notify()
 
     def _write_loop(self) -> None:
@@ -149,6 +158,7 @@ class Recorder:
                 for i, sample in enumerate(batch):
                     try:
                         self._write(sample)
+                        self._unflushed.append(sample.received_ns)
                     except SizeLimitReached as e:
                         self._give_up(batch[i:], f"{self.output}: {e}: recording stopped, the file holds every "
                                                  "message before it")
@@ -161,7 +171,7 @@ class Recorder:
                     self._taken += taken
                     self._progress.put(str(self._taken).encode())
                 if time.monotonic() - last_flush >= FLUSH_SECONDS - WAKE_SECONDS:  # no sample waits longer
-                    self._writer.flush()
+                    self._flush()
                     last_flush = time.monotonic()
                 if done:
                     return
@@ -183,10 +193,21 @@ class Recorder:
         if self._on_stop is not None:
             self._on_stop()
 
+    def _flush(self) -> None:
+        self._writer.flush()
+        now = time.time_ns()
+        self.write_latency.add([now - received for received in self._unflushed])
+        self._unflushed.clear()
+
     def _finish(self) -> None:
-        """Write the ``recording`` metadata and the summary; after a failed write, cut the file back instead."""
+        """Write the metadata records and the summary; after a failed write, cut the file back instead."""
         self._finished = True
         try:
+            self._flush()
+            self._writer.metadata(RECORDER_METADATA, {
+                "write_latency_ms": msgspec.json.encode(self.write_latency.summary_ms()).decode(),
+                "peak_queued_bytes": str(self.peak_queued_bytes), "queue_bytes": str(self._queue_bytes),
+                "max_payload": str(self._max_payload)})
             self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode()
                                                        for t, s in sorted(self.stats.items())})
             self._writer.close()
