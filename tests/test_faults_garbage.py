@@ -75,15 +75,14 @@ def test_garbage_is_kept_or_refused_and_the_recorder_lives_on(tmp_path: Path) ->
     by_topic = {t["topic"]: t for t in info["topics"]}
     expected_invalid = len(INVALID) + len(FOREIGN) + 1
     assert by_topic[topics.INVALID]["messages"] == expected_invalid
-    for key, _, _ in [*INVALID, *FOREIGN]:
-        assert key not in by_topic  # nothing of theirs became a channel
+    for key, _, _ in [*INVALID, *FOREIGN]:  # nothing of theirs written on a channel, but shown with its loss
+        assert by_topic[key]["messages"] == 0 and by_topic[key]["losses"] == {"invalid": 1}, key
+    assert by_topic["eventlog/garbage/huge"]["losses"] == {"oversized": 1}
     assert by_topic[SWITCHED]["messages"] == 1 and by_topic[SWITCHED]["losses"] == {"invalid": 1}
     for key in ODD_KEYS:
         assert by_topic[key]["messages"] == 1, key
     assert by_topic[AFTER]["messages"] == 2
     with LogReader(output) as reader:
-        recording = next(m for m in reader.contents.metadata if m.name == "recording").metadata
-        assert '"oversized":1' in recording["eventlog/garbage/huge"]
         kept = {e.topic: e for _, e in reader.events([topics.INVALID]) if isinstance(e, InvalidMessage)}
     assert kept["eventlog/garbage/random"].payload == INVALID[0][1]  # kept whole
     assert "foreign.Thing" in kept["eventlog/garbage/unknown_schema"].error
