@@ -27,7 +27,7 @@ class TrainReport:
 
 
 def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, raise_mm: float = 4.0,
-                 seed: int = 0, force: bool = False) -> TrainReport:
+                 front_mm: float = 0.0, seed: int = 0, force: bool = False) -> TrainReport:
     """Train the lapel model on every trial of the recordings and write it to ``output``."""
     from consumers.teach.finddd import FindddParams
     from consumers.teach.lapel_model import LapelSample, ModelError, decode_lapel_model, model_sha256, train_lapel_model
@@ -36,7 +36,7 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
     from .log_reader import LogReader
     from .output import atomic_output
 
-    labels = LabelParams(raise_m=raise_mm / 1000.0, pixels=pixels, seed=seed)
+    labels = LabelParams(raise_m=raise_mm / 1000.0, front_m=front_mm / 1000.0, pixels=pixels, seed=seed)
     finddd = FindddParams()
     samples: list[LapelSample] = []
     skipped: list[str] = []
@@ -64,11 +64,13 @@ def finddd_command(
     output: Annotated[Path, typer.Option("-o", "--output", help="Model file to write (JSON).")],
     pixels: Annotated[int, typer.Option(help="Training pixels drawn per trial.")] = 1500,
     raise_mm: Annotated[float, typer.Option(help="Height above the shirt surface that labels a lapel pixel.")] = 4.0,
+    front_mm: Annotated[float, typer.Option(help="Lapel pixels lie below this shirt-frame x (0 = neck centre).")] = 0.0,
     seed: Annotated[int, typer.Option(help="Seed of the pixel draw.")] = 0,
     force: Annotated[bool, typer.Option("--force", help="Overwrite the output.")] = False,
 ) -> None:
     """Fit the FINDDD lapel model (logistic regression) on labelled recordings."""
-    report = train_finddd(recordings, output, pixels=pixels, raise_mm=raise_mm, seed=seed, force=force)
+    report = train_finddd(recordings, output, pixels=pixels, raise_mm=raise_mm, front_mm=front_mm, seed=seed,
+                          force=force)
     for line in report.skipped:
         err.print(f"skipped {line}")
     out.print(f"{report.output}: {report.trials} trials, {report.pixels} pixels ({report.positives} lapel), "
