@@ -125,12 +125,24 @@ class LogReader:
             self._contents = self._scan_contents()
         return self._contents
 
+    def _summary_is_complete(self) -> bool:
+        """Whether the summary lists every schema, channel, chunk, metadata and attachment its statistics count.
+
+        Other writers may repeat only some of them (or none) in the summary; then the file is scanned.
+        """
+        s = self.summary
+        if s is None or s.statistics is None:
+            return False
+        st = s.statistics
+        return (len(s.schemas), len(s.channels), len(s.chunk_indexes), len(s.metadata_indexes),
+                len(s.attachment_indexes)) == (st.schema_count, st.channel_count, st.chunk_count, st.metadata_count,
+                                               st.attachment_count)
+
     def _scan_contents(self) -> LogContents:
-        contents = LogContents()
-        if self.summary is not None and self.summary.statistics is not None:
+        contents = LogContents(indexed=self.indexed)
+        if self._summary_is_complete():
             s = self.summary
             contents.schemas, contents.channels, contents.statistics = dict(s.schemas), dict(s.channels), s.statistics
-            contents.indexed = self.indexed
             for index in s.chunk_indexes:
                 contents.chunk_compression[index.compression or "none"] = (
                     contents.chunk_compression.get(index.compression or "none", 0) + 1)
