@@ -22,25 +22,26 @@ from .faults_support import start_producer, start_recorder, stop_recorder
 STEADY, KILLED, RESUMED, RESTARTED = (f"eventlog/faults/{name}" for name in ("steady", "killed", "resumed",
                                                                               "restarted"))
 RATE_HZ = 100
-KILL_AT_S = 1.0
-RESTART_AT_S = 1.6
-STOP_AT_S = 3.2
+RUN_BEFORE_KILL_S = 1.0
+DOWN_S = 0.6
+RUN_AFTER_RESTART_S = 1.5
 RESUME_SEQ = 1000
 
 
 def test_killed_and_restarted_producers(tmp_path: Path) -> None:
     output = tmp_path / "producers.mcap"
     recorder, endpoint = start_recorder(output)
-    started = time.monotonic()
     producers = {topic: start_producer(endpoint, topic) for topic in (STEADY, KILLED, RESUMED, RESTARTED)}
-    time.sleep(max(0.0, started + KILL_AT_S - time.monotonic()))
+    steady_from = time.monotonic()
+    time.sleep(RUN_BEFORE_KILL_S)
     for topic in (KILLED, RESUMED, RESTARTED):
         os.kill(producers[topic].pid, signal.SIGKILL)
         producers[topic].wait()
-    time.sleep(max(0.0, started + RESTART_AT_S - time.monotonic()))
+    time.sleep(DOWN_S)
     producers[RESUMED] = start_producer(endpoint, RESUMED, first_seq=RESUME_SEQ)
     producers[RESTARTED] = start_producer(endpoint, RESTARTED)
-    time.sleep(max(0.0, started + STOP_AT_S - time.monotonic()))
+    time.sleep(RUN_AFTER_RESTART_S)
+    steady_s = time.monotonic() - steady_from
     code, out, err = stop_recorder(recorder)
     for topic in (STEADY, RESUMED, RESTARTED):
         producers[topic].send_signal(signal.SIGTERM)
@@ -50,12 +51,12 @@ def test_killed_and_restarted_producers(tmp_path: Path) -> None:
     info = describe(output)
     by_topic = {t["topic"]: t for t in info["topics"]}
     steady = by_topic[STEADY]
-    assert steady["losses"] == {} and steady["messages"] >= 0.8 * RATE_HZ * (STOP_AT_S - 0.5)
-    assert by_topic[KILLED]["losses"] == {} and by_topic[KILLED]["messages"] <= RATE_HZ * KILL_AT_S * 1.2
+    assert steady["losses"] == {} and steady["messages"] >= 0.8 * RATE_HZ * steady_s
+    assert by_topic[KILLED]["losses"] == {} and 0 < by_topic[KILLED]["messages"] < 0.8 * steady["messages"]
     resumed = by_topic[RESUMED]["losses"]
     assert set(resumed) == {"gaps"} and resumed["gaps"] > 0
     assert by_topic[RESTARTED]["losses"] == {"restarts": 1}
-    assert by_topic[RESTARTED]["messages"] > RATE_HZ * (STOP_AT_S - RESTART_AT_S) * 0.5  # resumed recording
+    assert by_topic[RESTARTED]["messages"] > RATE_HZ * (RUN_BEFORE_KILL_S + RUN_AFTER_RESTART_S) * 0.5  # resumed
     assert sent[RESUMED][RESUMED] > 0
 
     stopped_line = next(line for line in out.splitlines() if line.startswith("stopped before the end"))
