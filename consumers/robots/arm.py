@@ -137,16 +137,20 @@ class Arm:
         self.set_arm(q)
         return self.tool_pose()
 
-    def ik(self, target: np.ndarray, seed: Sequence[float], iterations: int = 60) -> IkSolution:
+    def ik(self, target: np.ndarray, seed: Sequence[float], iterations: int = 60, restarts: bool = True) -> IkSolution:
         """Joint angles putting Sigma_G at the 4x4 world ``target``, checked with forward kinematics.
 
         pybullet's IK (null space towards ``seed``) gives a start, damped least squares on the tool
         Jacobian refines it; when that does not converge, the same is tried from the home pose, from
-        the home pose turned towards the target, then from a fixed set of seeded random poses.
+        the home pose turned towards the target, then from a fixed set of seeded random poses (unless
+        ``restarts`` is False: small steps from a known solution, as in teleoperation).
         The best solution is returned with its position and orientation errors.
         """
         best: IkSolution | None = None
-        for start in (np.asarray(seed, dtype=float), np.array(self.spec.home), self._facing(target), *self._restarts):
+        starts = [np.asarray(seed, dtype=float)]
+        if restarts:
+            starts += [np.array(self.spec.home), self._facing(target), *self._restarts]
+        for start in starts:
             solution = self._refine(target, self._pybullet_ik(target, start), iterations)
             if best is None or _cost(solution) < _cost(best):
                 best = solution

@@ -28,9 +28,10 @@ ROBOT = "teach_arm"
 
 
 class TeachArmParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    """The arm stands on the teach table's near edge (table: producers/teach.py, 1.4 x 1.0 m at the origin)."""
+    """The arm stands on the teach table (producers/teach.py: 1.4 x 1.0 m at the origin)."""
 
-    base: tuple[float, float, float] = (-0.6, 0.0, TABLE_HEIGHT)
+    base: tuple[float, float, float] = (-0.3, 0.0, TABLE_HEIGHT)
+    """On the table top, about 0.5 m from where the shirts' collars lie (x 0.2-0.3 m)."""
     table_size: tuple[float, float] = (1.4, 1.0)
     time_step_s: float = 0.004
     joint_state_hz: float = 50.0
@@ -38,6 +39,8 @@ class TeachArmParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Time to reach the baseline grasp (producers/teach.py ROBOT_MOVE)."""
     grasp_height_m: float = 0.02
     """Sigma_G above the grasp point, so the finger tips (2 cm ahead of it) reach the cloth."""
+    command_interval_s: float = 0.02
+    """Teleoperation targets closer together than this are merged: the arm takes the latest at 50 Hz."""
     ik_position_tol_m: float = 0.01
     ik_orientation_tol_deg: float = 5.0
     close_speed_mps: float = 0.04
@@ -72,6 +75,9 @@ class TeachArm(Consumer):
         self._path: tuple[np.ndarray, np.ndarray, int, int] | None = None
         """(start q, goal q, start ns, duration ns) of the joint motion under way."""
         self._settle_until = 0
+        self._pending: tuple[np.ndarray, int] | None = None
+        """A teleoperation target not solved yet (it came within ``command_interval_s`` of the last)."""
+        self._solved_ns = -(1 << 62)
         self._every = max(1, round(1.0 / (self.params.joint_state_hz * self.params.time_step_s)))
 
     def on_event(self, topic: str, event: Event) -> Iterable[Output]:
@@ -87,8 +93,11 @@ class TeachArm(Consumer):
             outputs += self._move(target, event.header.stamp_ns, round(self.params.move_s * 1e9), own=True)
         elif isinstance(event, RobotCommand) and event.robot == ROBOT and event.trial == self._trial:
             if event.kind == "move_to" and event.target is not None:
-                outputs += self._move(self._grasp_target(event.target), event.header.stamp_ns, 0, own=False)
+                self._pending = (self._grasp_target(event.target), event.header.stamp_ns)
+                if event.header.stamp_ns - self._solved_ns >= round(self.params.command_interval_s * 1e9):
+                    outputs += self._follow()
             elif event.kind == "close_gripper":
+                outputs += self._follow()
                 self._arm.squeeze(self.params.close_speed_mps, self.params.grip_force_n)
                 outputs.append(self._command("close_gripper", event.header.stamp_ns, None, self.params.grip_force_n))
         self._settle_until = max(self._settle_until, event.header.stamp_ns + round(self.params.settle_s * 1e9))
@@ -112,8 +121,16 @@ class TeachArm(Consumer):
         self._arm = Panda(self._client, self.params.base)
         self._arm.hold(SPEC.home)
         self._arm.hold_fingers(SPEC.finger_travel, self.params.grip_force_n)
-        self._now_ns, self._steps, self._path = stamp_ns, 0, None
+        self._now_ns, self._steps, self._path, self._pending = stamp_ns, 0, None, None
         self._settle_until = stamp_ns
+
+    def _follow(self) -> list[Output]:
+        """Move to the latest teleoperation target, if one is waiting."""
+        if self._pending is None:
+            return []
+        (target, stamp_ns), self._pending = self._pending, None
+        self._solved_ns = stamp_ns
+        return self._move(target, stamp_ns, 0, own=False)
 
     def _grasp_target(self, pose: Pose) -> np.ndarray:
         """Sigma_G for a teleoperation target: its yaw on the straight-down gripper, raised to grasp height;
@@ -132,7 +149,7 @@ class TeachArm(Consumer):
         if not np.all(np.isfinite(target)):
             return [self._command("stop", stamp_ns, None, 0.0)]
         start = arm.arm_q()
-        solution = arm.ik(target, self._path[1] if self._path is not None else start)
+        solution = arm.ik(target, self._path[1] if self._path is not None else start, restarts=own)
         arm.set_arm(start)
         outputs = [self._command("move_to", stamp_ns, target, 0.0)] if own else []
         if not solution.within(self.params.ik_position_tol_m, math.radians(self.params.ik_orientation_tol_deg)):
