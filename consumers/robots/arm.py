@@ -210,6 +210,12 @@ class Arm:
                                         physicsClientId=self.client)[4])
 
 
+def min_jerk(tau: float) -> float:
+    """Progress 0..1 of a minimum-jerk motion at normalised time ``tau`` (Flash & Hogan 1985)."""
+    tau = min(1.0, max(0.0, tau))
+    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+
+
 def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
     """The angle (rad) of the rotation between two rotation matrices."""
     cos = 0.5 * (np.trace(a.T @ b) - 1.0)

@@ -18,6 +18,7 @@ from producers.scenes.objects import build_floor, build_object, build_support, b
 from schemas import ObjectTruth
 
 from ..laser.transforms import array, homogeneous
+from .arm import min_jerk
 from .manipulator import FINGER_LINKS, SPEC, MobileManipulator, robot_frame
 from .planning import MobileParams, Plan
 from .sim import configure
@@ -176,7 +177,7 @@ class WorldRun:
         steps = max(1, round(duration / self.params.time_step_s))
         for k in range(1, steps + 1):
             tau = k / steps
-            s = (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (len(path) - 1)
+            s = min_jerk(tau) * (len(path) - 1)
             i = min(int(s), len(path) - 2)
             self.arm.hold(path[i] + (s - i) * (path[i + 1] - path[i]))
             self._step()

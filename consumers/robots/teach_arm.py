@@ -21,6 +21,7 @@ from schemas.teach import BASELINE_GRASP, TEACH_COMMAND
 
 from ..base import Consumer, Output
 from ..laser.transforms import array, homogeneous, matrix_pose, rotation
+from .arm import min_jerk
 from .panda import SPEC, Panda
 from .sim import configure, connect, disconnect
 
@@ -169,8 +170,7 @@ class TeachArm(Consumer):
             self._steps += 1
             if self._path is not None:
                 q0, q1, t0, duration = self._path
-                tau = 1.0 if duration <= 0 else min(1.0, max(0.0, (self._now_ns - t0) / duration))
-                self._arm.hold(q0 + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (q1 - q0))
+                self._arm.hold(q0 + min_jerk(1.0 if duration <= 0 else (self._now_ns - t0) / duration) * (q1 - q0))
             pb.stepSimulation(physicsClientId=self._client)
             if self._steps % self._every == 0:
                 position, velocity, effort = self._arm.joint_states()
