@@ -1,0 +1,98 @@
+"""Every bad input to a reading verb ends with exit 2 and one ``eventlog: ...`` line, never a traceback.
+
+(A bad payload or unknown schema on the bus is not an error of ``record``: it is kept on
+``eventlog/_invalid`` and counted; see test_recorder.py and test_cli_record.py.)
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from eventlog.bench.record import recorder_command
+from eventlog.bus import free_endpoint
+from eventlog.log_writer import LogWriter
+from schemas import LaserSample, topics
+
+from .conformance import CONFORMANCE_DIR
+from .log_support import laser, stream, write_log
+
+LFS_POINTER = CONFORMANCE_DIR / "OneMessage" / "OneMessage.mcap"
+
+
+def _verbs(tmp_path: Path, good: Path) -> dict[str, tuple[str, list[str | Path]]]:
+    """The command and the arguments after the input file of each verb that reads one."""
+    return {"info": ("info", []), "info --json": ("info", ["--json"]),
+            "recover": ("recover", ["-o", tmp_path / "out.mcap"]),
+            "play": ("play", ["--rate", "0", "--listen", free_endpoint()]),
+            "replay": ("replay", ["-o", tmp_path / "results.mcap"]), "diff": ("diff", [good]),
+            "view": ("view", ["-o", tmp_path / "out.rrd"])}
+
+
+def _run(cli, tmp_path: Path, good: Path, verb: str, file: Path):
+    command, rest = _verbs(tmp_path, good)[verb]
+    return cli(command, file, *rest)
+
+
+@pytest.fixture
+def inputs(tmp_path: Path) -> dict[str, Path]:
+    good = write_log(tmp_path / "good.mcap", stream(300, 10_000_000))
+    data = good.read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[:len(data) // 3])
+    (tmp_path / "notes.mcap").write_text("these are my notes, not a log\n")
+    (tmp_path / "lfs.mcap").write_bytes(LFS_POINTER.read_bytes())
+    with LogWriter(tmp_path / "bad-payload.mcap") as writer:
+        writer.write(topics.LASER_SAMPLE, laser(0, 5))
+        writer.write_bytes(writer.channel(topics.LASER_SAMPLE, LaserSample.__schema__),
+                           b'{"header":{"seq":1,"stamp_ns":6},"pan_rad":"left"}', 6, 6, 1)
+    return {"good": good, "missing": tmp_path / "missing.mcap", "cut": tmp_path / "cut.mcap",
+            "not mcap": tmp_path / "notes.mcap", "lfs": tmp_path / "lfs.mcap",
+            "bad payload": tmp_path / "bad-payload.mcap"}
+
+
+@pytest.mark.parametrize("kind, reason", [("missing", "no such file"), ("not mcap", "not an MCAP file"),
+                                          ("lfs", "not an MCAP file but a Git LFS pointer")])
+@pytest.mark.parametrize("verb", ["info", "info --json", "recover", "play", "replay", "diff", "view"])
+def test_a_file_that_is_not_a_log_is_refused_by_every_reading_verb(cli, inputs, tmp_path, verb, kind, reason) -> None:
+    result = _run(cli, tmp_path, inputs["good"], verb, inputs[kind])
+    assert result.one_line_error() == f"eventlog: {inputs[kind]}: {reason}" + (
+        " (fetch it with `git lfs pull`)" if kind == "lfs" else "")
+
+
+@pytest.mark.parametrize("verb", ["play", "replay", "diff"])
+def test_a_truncated_file_is_refused_by_the_verbs_that_need_it_whole(cli, inputs, tmp_path, verb) -> None:
+    error = _run(cli, tmp_path, inputs["good"], verb, inputs["cut"]).one_line_error()
+    assert error == (f"eventlog: {inputs['cut']}: the file is cut short (its writer did not finish it); "
+                     "`eventlog recover` keeps what is whole")
+
+
+def test_info_describes_a_truncated_file_and_says_how_to_recover_it(cli, inputs) -> None:
+    result = cli("info", inputs["cut"]).ok()
+    assert "damaged: the file is cut short (its writer did not finish it); `eventlog " \
+                                "recover` rewrites it" in result.flat and "(no index)" in result.flat
+
+
+def test_a_payload_that_does_not_match_its_schema_stops_replay_in_one_line(cli, inputs, tmp_path) -> None:
+    error = cli("replay", inputs["bad payload"], "-o", tmp_path / "results.mcap").one_line_error()
+    assert error.startswith(f"eventlog: {inputs['bad payload']}: message 1 on eventlog/laser/sample does not match "
+                            "schema eventlog.LaserSample: Expected `float`, got `str`")
+    assert not (tmp_path / "results.mcap").exists()
+
+
+@pytest.mark.parametrize("verb", ["recover", "replay", "view"])
+def test_an_existing_output_is_refused_without_force(cli, inputs, tmp_path, verb) -> None:
+    _, rest = _verbs(tmp_path, inputs["good"])[verb]
+    output = rest[rest.index("-o") + 1]
+    output.write_bytes(b"keep me")
+    assert _run(cli, tmp_path, inputs["good"], verb, inputs["good"]).one_line_error() == (
+        f"eventlog: {output}: already exists (use --force to overwrite)")
+    assert output.read_bytes() == b"keep me"
+
+
+def test_the_installed_command_fails_in_one_line_too(inputs) -> None:
+    result = subprocess.run(recorder_command("info", inputs["lfs"]), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr == (f"eventlog: {inputs['lfs']}: not an MCAP file but a Git LFS pointer "
+                             "(fetch it with `git lfs pull`)\n")

@@ -1,0 +1,96 @@
+"""``eventlog record`` as a process: SIGTERM leaves a whole indexed file, SIGKILL one that recovers."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+from eventlog.bus import EventPublisher, open_session
+from eventlog.codec import encode
+from eventlog.log_reader import LogReader
+from eventlog.scenario import FlowControl, _wait_until_connected
+from schemas import LaserSample, topics
+
+from .log_support import START_NS, gesture, laser, sequences, start_recorder
+
+STOP_TIMEOUT_S = 20
+
+
+def _table(stdout: str) -> dict[str, list[str]]:
+    """The rows of the recording table printed at the end, by topic."""
+    lines = [line.replace("┃", "│") for line in stdout.splitlines()]
+    rows = [[cell.strip() for cell in line.strip("│ ").split("│")] for line in lines if "│" in line]
+    return {row[0]: row[1:] for row in rows}
+
+
+def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(endpoint: str, tmp_path: Path) -> None:
+    output = tmp_path / "session.mcap"
+    recorder = start_recorder(output, endpoint)
+    session = open_session([], [endpoint])
+    try:
+        flow = FlowControl(session, window=0)
+        publisher = EventPublisher(session)
+        _wait_until_connected(session)
+        for seq in range(200):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 5_000_000))
+            if seq % 10 == 0:
+                publisher.publish(topics.LEAP_GESTURE, gesture(seq // 10, START_NS + seq * 5_000_000))
+        publisher.publish_bytes("eventlog/mystery", b'{"header":{"seq":0,"stamp_ns":1}}', "eventlog.Mystery")
+        publisher.publish_bytes(topics.LASER_SAMPLE, b'{"header":{"seq":200}}', LaserSample.__schema__)
+        flow.wait(222, timeout_s=STOP_TIMEOUT_S)
+        recorder.send_signal(signal.SIGTERM)
+        stdout, stderr = recorder.communicate(timeout=STOP_TIMEOUT_S)
+    finally:
+        session.close()
+    assert recorder.returncode == 0, stderr
+    assert "Traceback" not in stdout + stderr
+    table = _table(stdout)
+    columns = table["topic"]
+    counts = {topic: dict(zip(columns, row)) for topic, row in table.items() if topic != "topic"}
+    assert counts[topics.LASER_SAMPLE]["messages"] == "200" and counts[topics.LASER_SAMPLE]["invalid"] == "1"
+    assert counts[topics.LEAP_GESTURE]["messages"] == "20" and counts[topics.INVALID]["messages"] == "2"
+    assert counts["eventlog/mystery"]["invalid"] == "1" and counts["eventlog/mystery"]["messages"] == "0"
+    with LogReader(output) as reader:
+        assert reader.indexed and not reader.contents.cut
+        assert reader.summary.statistics.message_count == 222
+        assert {"session", "recording"} <= {m.name for m in reader.contents.metadata}
+    assert sequences(output)[topics.LASER_SAMPLE] == list(range(200))
+
+
+def test_sigkill_leaves_a_file_that_recovers_all_but_at_most_the_last_second(endpoint: str, cli, tmp_path: Path) -> None:
+    output = tmp_path / "killed.mcap"
+    recorder = start_recorder(output, endpoint)
+    session = open_session([], [endpoint])
+    published: list[float] = []
+    try:
+        publisher = EventPublisher(session)
+        _wait_until_connected(session)
+        start = time.monotonic()
+        for seq in range(250):  # 2.5 s at 100 Hz, at the pace of the stamps
+            time.sleep(max(0.0, start + seq * 0.01 - time.monotonic()))
+            publisher.publish_bytes(topics.LASER_SAMPLE, encode(laser(seq, START_NS + seq * 10_000_000)),
+                                    LaserSample.__schema__)
+            published.append(time.monotonic())
+        killed_at = time.monotonic()
+        os.kill(recorder.pid, signal.SIGKILL)
+        recorder.communicate(timeout=STOP_TIMEOUT_S)
+    finally:
+        session.close()
+    assert "damaged: the file is cut short" in cli("info", output).ok().flat
+    cli("recover", output, "-o", tmp_path / "recovered.mcap").ok()
+    kept = sequences(tmp_path / "recovered.mcap")[topics.LASER_SAMPLE]
+    must_keep = sum(t < killed_at - 1.0 for t in published)
+    assert kept == list(range(len(kept))) and must_keep <= len(kept) <= 250
+    assert must_keep >= 140
+    with LogReader(tmp_path / "recovered.mcap") as reader:
+        assert reader.indexed and "session" in {m.name for m in reader.contents.metadata}
+
+
+def test_record_refuses_an_existing_output_without_force(cli, tmp_path: Path) -> None:
+    existing = tmp_path / "session.mcap"
+    existing.write_bytes(b"yesterday's session")
+    error = cli("record", "-o", existing, "--duration", "0.1").one_line_error()
+    assert error == f"eventlog: {existing}: already exists (use --force to overwrite)"
+    assert existing.read_bytes() == b"yesterday's session"

@@ -1,0 +1,178 @@
+"""The recorder over a real zenoh pair: nothing lost silently, bad payloads kept, every loss counted."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import msgspec
+import zenoh
+
+from eventlog import __version__
+from eventlog.bus import EventPublisher
+from eventlog.codec import encode
+from eventlog.log_reader import LogReader
+from eventlog.recorder import RECORDING_METADATA, Recorder, TopicStats
+from eventlog.scenario import _wait_until_connected
+from schemas import Header, InvalidMessage, LaserSample, RawImage, topics
+
+from .log_support import START_NS, laser, stream
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _image(seq: int, size: int) -> RawImage:
+    width = 32
+    return RawImage(header=Header(seq=seq, stamp_ns=START_NS + seq * 33_333_333, frame_id="kinect"), width=width,
+                    height=size // (2 * width), encoding="16UC1", step=2 * width,
+                    data=bytes(range(256)) * (size // 256))
+
+
+def _record(bus: tuple[zenoh.Session, zenoh.Session], output: Path, publish: Callable[[EventPublisher], int],
+            **options: object) -> dict[str, TopicStats]:
+    """Start a recorder on the listening peer, publish from the other, wait for every sample, stop."""
+    listener, connector = bus
+    recorder = Recorder(listener, output, scenario="test", seed=7, **options)
+    publisher = EventPublisher(connector)
+    _wait_until_connected(connector)
+    sent = publish(publisher)
+    deadline = time.monotonic() + 10
+    while recorder.taken + sum(s.dropped + s.oversized for s in list(recorder.stats.values())) < sent:
+        assert time.monotonic() < deadline, f"{recorder.taken} of {sent} samples arrived"
+        time.sleep(0.005)
+    publisher.close()
+    return recorder.stop()
+
+
+def _metadata(path: Path) -> dict[str, dict[str, str]]:
+    with LogReader(path) as reader:
+        return {m.name: dict(m.metadata) for m in reader.contents.metadata}
+
+
+def test_n_events_published_are_n_events_read_back_in_order_typed(bus, tmp_path: Path) -> None:
+    events = stream(300, 5_000_000) + [(topics.KINECT_DEPTH, _image(i, 4096)) for i in range(5)]
+    events.sort(key=lambda e: e[1].header.stamp_ns)
+    before = time.time_ns()
+
+    def publish(publisher: EventPublisher) -> int:
+        for topic, event in events:
+            publisher.publish(topic, event)
+        return len(events)
+
+    stats = _record(bus, tmp_path / "log.mcap", publish)
+    after = time.time_ns()
+    with LogReader(tmp_path / "log.mcap") as reader:
+        assert reader.indexed
+        read = list(reader.messages())
+    assert [(m.topic, m.event) for m in read] == sorted(
+        events, key=lambda e: (e[1].header.stamp_ns, e[0], e[1].header.seq))
+    assert all(m.log_time == m.event.header.stamp_ns and before <= m.publish_time <= after for m in read)
+    assert {t: s.messages for t, s in stats.items()} == {topics.LASER_SAMPLE: 300, topics.LEAP_GESTURE: 30,
+                                                        topics.KINECT_DEPTH: 5}
+    session = _metadata(tmp_path / "log.mcap")["session"]
+    assert (session["scenario"], session["seed"], session["eventlog_version"]) == ("test", "7", __version__)
+    assert subprocess.run(["git", "-C", ROOT, "cat-file", "-e", f"{session['git_revision']}^{{commit}}"]).returncode == 0
+    recording = {t: json.loads(v) for t, v in _metadata(tmp_path / "log.mcap")[RECORDING_METADATA].items()}
+    assert recording[topics.LASER_SAMPLE]["messages"] == 300
+    assert recording[topics.KINECT_DEPTH]["bytes"] == sum(len(encode(e)) for t, e in events if t == topics.KINECT_DEPTH)
+
+
+def test_bad_payloads_go_to_the_invalid_channel_with_topic_error_and_raw_bytes(bus, cli, tmp_path: Path) -> None:
+    schema = LaserSample.__schema__
+    bad = [
+        (topics.LASER_SAMPLE, b'{"header":{"seq":1,"stamp_ns":5},"pan_rad":"left","tilt_rad":0,"range_m":1}', schema,
+         "json", "Expected `float`, got `str`"),
+        ("eventlog/other", b'{"header":{"seq":0,"stamp_ns":5}}', "eventlog.NoSuchEvent", "json",
+         "unknown schema 'eventlog.NoSuchEvent'"),
+        (topics.LASER_SAMPLE, b"\x00\xff not json at all", schema, "json", "malformed"),
+        (topics.LASER_SAMPLE, b"pan=0.1", schema, "text/plain", "unsupported encoding 'text/plain'"),
+        (topics.LASER_SAMPLE, encode(laser(2, START_NS)).replace(b'"seq":2', b'"seq":-2'), schema, "json",
+         "header out of range"),
+    ]
+
+    def publish(publisher: EventPublisher) -> int:
+        publisher.publish(topics.LASER_SAMPLE, laser(0, START_NS))
+        for topic, payload, schema_name, encoding, _ in bad:
+            publisher.publish_bytes(topic, payload, schema_name, encoding)
+        publisher.publish(topics.LASER_SAMPLE, laser(1, START_NS + 1))
+        return 2 + len(bad)
+
+    stats = _record(bus, tmp_path / "log.mcap", publish)
+    assert (stats[topics.LASER_SAMPLE].messages, stats[topics.LASER_SAMPLE].invalid) == (2, 4)
+    assert (stats["eventlog/other"].messages, stats["eventlog/other"].invalid) == (0, 1)
+    assert stats[topics.LASER_SAMPLE].gaps == 0
+    with LogReader(tmp_path / "log.mcap") as reader:
+        invalid = [e for _, e in reader.events([topics.INVALID])]
+        assert [e.header.seq for _, e in reader.events([topics.LASER_SAMPLE])] == [0, 1]
+    assert all(isinstance(e, InvalidMessage) for e in invalid)
+    assert [(e.topic, e.payload) for e in invalid] == [(t, p) for t, p, *_ in bad]
+    for event, (_, _, schema_name, _, reason) in zip(invalid, bad):
+        assert event.schema == schema_name and reason in event.error
+    losses = {t["topic"]: t["losses"] for t in json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)["topics"]}
+    assert losses == {topics.INVALID: {}, topics.LASER_SAMPLE: {"invalid": 4}, "eventlog/other": {"invalid": 1}}
+
+
+def test_gaps_and_restarts_in_a_topics_seq_are_counted_and_shown_by_info(bus, cli, tmp_path: Path) -> None:
+    seqs = [0, 1, 2, 5, 6, 9, 0, 1]
+
+    def publish(publisher: EventPublisher) -> int:
+        for i, seq in enumerate(seqs):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + i * 1_000_000))
+        return len(seqs)
+
+    stats = _record(bus, tmp_path / "log.mcap", publish)
+    assert (stats[topics.LASER_SAMPLE].gaps, stats[topics.LASER_SAMPLE].restarts) == (4, 1)
+    recording = json.loads(_metadata(tmp_path / "log.mcap")[RECORDING_METADATA][topics.LASER_SAMPLE])
+    assert (recording["gaps"], recording["restarts"], recording["messages"]) == (4, 1, 8)
+    assert "gaps 4, restarts 1" in cli("info", tmp_path / "log.mcap").ok().flat
+    topic = json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)["topics"][0]
+    assert topic["losses"] == {"gaps": 4, "restarts": 1} and topic["messages"] == 8
+
+
+def test_queue_full_drops_are_counted_exactly_and_shown_by_info(bus, cli, tmp_path: Path) -> None:
+    def publish(publisher: EventPublisher) -> int:
+        for seq in range(40):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 1_000_000))
+            if seq % 8 == 0:
+                publisher.publish(topics.KINECT_DEPTH, _image(seq // 8, 8192))  # never fits the queue
+        return 45
+
+    stats = _record(bus, tmp_path / "log.mcap", publish, queue_bytes=4096)
+    depth, samples = stats[topics.KINECT_DEPTH], stats[topics.LASER_SAMPLE]
+    assert (depth.messages, depth.dropped) == (0, 5)
+    assert samples.messages + samples.dropped == 40 and samples.gaps <= samples.dropped
+    recording = json.loads(_metadata(tmp_path / "log.mcap")[RECORDING_METADATA][topics.KINECT_DEPTH])
+    assert recording["dropped"] == 5
+    assert "dropped 5" in cli("info", tmp_path / "log.mcap").ok().flat
+    losses = {t["topic"]: t["losses"] for t in json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)["topics"]}
+    assert losses[topics.KINECT_DEPTH] == {"dropped": 5}
+
+
+def test_a_burst_into_a_small_queue_loses_nothing_silently(bus, tmp_path: Path) -> None:
+    payloads = [encode(laser(seq, START_NS + seq * 1_000_000)) for seq in range(3000)]
+
+    def publish(publisher: EventPublisher) -> int:
+        for payload in payloads:
+            publisher.publish_bytes(topics.LASER_SAMPLE, payload, LaserSample.__schema__)
+        return len(payloads)
+
+    stats = _record(bus, tmp_path / "log.mcap", publish, queue_bytes=2000)[topics.LASER_SAMPLE]
+    with LogReader(tmp_path / "log.mcap") as reader:
+        kept = [m.sequence for m in reader.messages(raw=True)]
+    assert stats.messages == len(kept) and stats.messages + stats.dropped == 3000
+    assert kept == sorted(kept) and stats.gaps == kept[-1] + 1 - len(kept)
+
+
+def test_payloads_over_the_size_limit_are_refused_and_counted(bus, tmp_path: Path) -> None:
+    def publish(publisher: EventPublisher) -> int:
+        publisher.publish(topics.KINECT_DEPTH, _image(0, 512))
+        publisher.publish(topics.KINECT_DEPTH, _image(1, 4096))
+        return 2
+
+    stats = _record(bus, tmp_path / "log.mcap", publish, max_payload=2048)[topics.KINECT_DEPTH]
+    assert (stats.messages, stats.oversized, stats.dropped) == (1, 1, 0)
+    recording = msgspec.json.decode(_metadata(tmp_path / "log.mcap")[RECORDING_METADATA][topics.KINECT_DEPTH])
+    assert recording["oversized"] == 1

@@ -1,0 +1,103 @@
+"""Every registered schema round-trips through the codec, and its MCAP schema is msgspec's JSON Schema."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import msgspec
+import msgspec.inspect as mi
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mcap.reader import make_reader
+
+from eventlog.codec import decode, encode
+from eventlog.log_writer import LogWriter
+from schemas import SCHEMAS, json_schema
+
+INT64_MIN, UINT64_MAX = -(2**63), 2**64 - 1
+"""The integers msgspec's JSON encoder takes."""
+
+
+def _bounded(strategy_of: type, info: mi.IntType | mi.FloatType, low: float, high: float, **extra: object):
+    lo = info.ge if info.ge is not None else (info.gt if info.gt is not None else low)
+    hi = info.le if info.le is not None else (info.lt if info.lt is not None else high)
+    if strategy_of is int:
+        return st.integers(int(lo) + (info.gt is not None), int(hi) - (info.lt is not None))
+    return st.floats(lo, hi, exclude_min=info.gt is not None, exclude_max=info.lt is not None, **extra)
+
+
+def strategy(t: mi.Type) -> st.SearchStrategy:
+    """Values of a msgspec type: finite floats, any text and bytes, nested Structs, lists, dicts, Literals, unions."""
+    if isinstance(t, mi.StructType):
+        return st.builds(t.cls, **{f.name: strategy(f.type) for f in t.fields})
+    if isinstance(t, mi.IntType):
+        return _bounded(int, t, INT64_MIN, UINT64_MAX)
+    if isinstance(t, mi.FloatType):
+        return _bounded(float, t, -1e300, 1e300, allow_nan=False, allow_infinity=False)
+    if isinstance(t, mi.StrType):
+        return st.text(min_size=t.min_length or 0, max_size=t.max_length or 12)
+    if isinstance(t, mi.BytesType):
+        return st.binary(min_size=t.min_length or 0, max_size=t.max_length or 48)
+    if isinstance(t, mi.BoolType):
+        return st.booleans()
+    if isinstance(t, mi.NoneType):
+        return st.none()
+    if isinstance(t, mi.LiteralType):
+        return st.sampled_from(t.values)
+    if isinstance(t, mi.UnionType):
+        return st.one_of([strategy(member) for member in t.types])
+    if isinstance(t, mi.ListType):
+        return st.lists(strategy(t.item_type), min_size=t.min_length or 0, max_size=t.max_length or 3)
+    if isinstance(t, mi.DictType):
+        return st.dictionaries(strategy(t.key_type), strategy(t.value_type), max_size=3)
+    raise TypeError(f"no strategy for {t!r}: extend tests/test_schemas.py")
+
+
+@pytest.mark.parametrize("name", sorted(SCHEMAS))
+def test_every_schema_round_trips_through_the_codec(name: str) -> None:
+    event_type = SCHEMAS[name]
+
+    @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(strategy(mi.type_info(event_type)))
+    def round_trip(event: msgspec.Struct) -> None:
+        data = encode(event)
+        back = decode(name, data)
+        assert type(back) is event_type
+        assert back == event
+        assert encode(back) == data
+
+    round_trip()
+
+
+def test_the_strategies_reach_every_field_kind() -> None:
+    kinds = set()
+
+    def walk(t: mi.Type) -> None:
+        kinds.add(type(t).__name__)
+        for child in ([f.type for f in t.fields] if isinstance(t, mi.StructType) else
+                      list(t.types) if isinstance(t, mi.UnionType) else
+                      [t.item_type] if isinstance(t, mi.ListType) else
+                      [t.key_type, t.value_type] if isinstance(t, mi.DictType) else []):
+            walk(child)
+
+    for event_type in SCHEMAS.values():
+        walk(mi.type_info(event_type))
+    assert {"StructType", "FloatType", "BytesType", "ListType", "LiteralType", "UnionType", "NoneType"} <= kinds
+
+
+def test_each_mcap_schema_record_is_the_json_schema_msgspec_generates(tmp_path: Path) -> None:
+    path = tmp_path / "schemas.mcap"
+    with LogWriter(path) as writer:
+        for name in SCHEMAS:
+            writer.channel(f"eventlog/test/{name}", name)
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    found = {s.name: s for s in summary.schemas.values()}
+    assert sorted(found) == sorted(SCHEMAS)
+    for name, event_type in SCHEMAS.items():
+        assert found[name].encoding == "jsonschema"
+        assert found[name].data == json.dumps(json_schema(event_type), sort_keys=True, separators=(",", ":")).encode()
+        assert json_schema(event_type) == msgspec.json.schema(event_type)
+    assert {c.message_encoding for c in summary.channels.values()} == {"json"}
