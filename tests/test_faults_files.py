@@ -108,7 +108,7 @@ def test_cut_at_every_record_boundary_and_inside_every_record(recording: Path, t
     data = recording.read_bytes()
     offsets = record_offsets(data)
     assert len(offsets) > 20
-    cuts = sorted({*offsets, *((a + b) // 2 for a, b in zip(offsets, offsets[1:])), 0, 4})[:-1]
+    cuts = sorted({*offsets, *((a + b) // 2 for a, b in zip(offsets, offsets[1:])), 0, 4})  # all short of the end
     partial = 0
     for cut in cuts:
         damaged = tmp_path / f"cut-{cut}.mcap"
