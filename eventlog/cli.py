@@ -334,6 +334,17 @@ def bench_replay(runs: Annotated[int, typer.Option(help="Runs of each measuremen
     print_report("replay", run(runs))
 
 
+@bench_app.command("view")
+def bench_view(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 3) -> None:
+    """Seconds to convert a teach recording into a rerun .rrd, beside its replay time."""
+    from .bench import print_report
+    from .bench.view import run
+
+    if runs < 1:
+        raise EventlogError("--runs must be >= 1")
+    print_report("view", run(runs))
+
+
 GoldenNames = Annotated[Optional[list[str]], typer.Argument(help="Golden names (default: all).")]
 
 
