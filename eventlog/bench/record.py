@@ -4,8 +4,9 @@ Two workloads: small events (laser samples, about 100 B of JSON each) and Kinect
 (640x480 16UC1 of a smooth table-and-shirt surface with the Kinect's noise and quantisation).
 The recorder is a real ``eventlog record`` process listening on a free loopback port; this process
 publishes pre-encoded payloads into it as fast as zenoh takes them and stops it with SIGTERM once it
-reports every sample taken. The same payloads are then written straight with ``mcap.Writer``
-(same chunk size, compression and indexes); ``ratio`` is recorder throughput over that.
+reports every sample taken; its time runs until the process has closed the file and exited. The same
+payloads are then written straight with ``mcap.Writer`` (same chunk size, compression and indexes);
+``ratio`` is recorder throughput over that, each side the best of ``repeat`` runs.
 """
 
 from __future__ import annotations
@@ -113,7 +114,10 @@ def recorder_command(*args: str | Path) -> list[str]:
 
 
 def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
-    """Publish the workload into an ``eventlog record`` process; time it until every sample is taken."""
+    """Publish the workload into an ``eventlog record`` process; time it until the process has closed the file.
+
+    That includes the recorder's exit; ``seconds_until_taken`` is when it reported every sample written.
+    """
     endpoint = free_endpoint()
     recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint),
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -144,8 +148,8 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
         raise EventlogError(f"the recorder failed: {recorder.stderr.read().strip()}")
     with LogReader(output) as reader:
         recorded = reader.contents.statistics.message_count
-    return {**throughput(len(workload.payloads), workload.payload_bytes, taken - start),
-            "seconds_until_closed": round(closed - start, 4), "recorded_messages": recorded,
+    return {**throughput(len(workload.payloads), workload.payload_bytes, closed - start),
+            "seconds_until_taken": round(taken - start, 4), "recorded_messages": recorded,
             "file_bytes": output.stat().st_size}
 
 

@@ -1,0 +1,47 @@
+"""``eventlog bench record``: its JSON report, and depth frames that look like a Kinect's, not noise."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from eventlog.bench.record import HEIGHT, WIDTH, depth_frames, depth_surface, kinect_depth, small_events
+
+
+def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(cli) -> None:
+    report = json.loads(cli("bench", "record", "--small", "300", "--frames", "3", "--repeat", "1").ok().stdout)
+    assert report["bench"] == "record"
+    assert report["machine"]["cpu_count"] >= 1 and report["machine"]["python"].startswith("CPython 3.")
+    assert {"eventlog", "eclipse-zenoh", "mcap", "msgspec"} <= set(report["versions"])
+    for name, count in (("small_events", 300), ("depth_frames", 3)):
+        result = report["results"][name]
+        assert result["messages"] == count and result["recorder"]["recorded_messages"] == count
+        assert result["recorder"]["messages_per_s"] > 0 and result["mcap_writer"]["mb_per_s"] > 0
+        assert result["ratio"] == round(result["recorder"]["messages_per_s"] / result["mcap_writer"]["messages_per_s"], 3)
+        assert result["meets_goal"] == (result["ratio"] >= result["goal"])
+
+
+def test_bench_record_refuses_an_empty_workload(cli) -> None:
+    assert cli("bench", "record", "--frames", "0").one_line_error() == (
+        "eventlog: --small, --frames and --repeat must be >= 1")
+
+
+def test_small_events_are_about_a_hundred_bytes() -> None:
+    sizes = [len(p) for p in small_events(200, seed=1).payloads]
+    assert 90 <= np.mean(sizes) <= 130
+
+
+def test_depth_frames_are_a_smooth_surface_with_kinect_noise_not_random_bytes() -> None:
+    rng = np.random.default_rng(3)
+    surface = depth_surface(rng)
+    a, b = kinect_depth(surface, rng).astype(float), kinect_depth(surface, rng).astype(float)
+    assert a.shape == (HEIGHT, WIDTH)
+    valid = (a > 0) & (b > 0)
+    assert 0.001 < 1 - valid.mean() < 0.05  # holes only beside depth edges
+    assert 900 < np.median(a[valid]) < 1100  # the table about 1 m below the camera
+    steps = np.abs(np.diff(a, axis=1))[valid[:, 1:] & valid[:, :-1]]
+    assert np.median(steps) <= 3 and np.percentile(steps, 99) < 15  # smooth: neighbours within the noise
+    change = np.abs(a - b)[valid]
+    assert 0.2 < np.mean(change > 0) < 0.97 and np.max(change) < 20  # fresh noise each frame, quantised
+    assert len({p for p in depth_frames(3, seed=0).payloads}) == 3
