@@ -1,0 +1,46 @@
+"""``eventlog info``: duration, topics with counts and rates, schemas, chunks, metadata and attachments."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from eventlog.log_writer import LogWriter
+from schemas import LaserSample, LeapGesture, topics
+
+from .log_support import START_NS, stream
+
+
+def _log(path: Path) -> Path:
+    with LogWriter(path) as writer:
+        writer.metadata("session", {"scenario": "teach", "seed": "4"})
+        for topic, event in stream(301, 10_000_000):  # 3 s: laser at 100 Hz, gestures at 10 Hz
+            writer.write(topic, event)
+        writer.attachment("model.json", b"{}", "application/json")
+    return path
+
+
+def test_info_json_describes_the_log(cli, tmp_path: Path) -> None:
+    path = _log(tmp_path / "log.mcap")
+    info = json.loads(cli("info", "--json", path).ok().stdout)
+    assert (info["messages"], info["start_ns"], info["end_ns"]) == (301 + 31, START_NS, START_NS + 3_000_000_000)
+    assert info["duration_s"] == 3.0 and info["indexed"] and info["cut"] == ""
+    assert info["size_bytes"] == path.stat().st_size and list(info["chunks"]) == ["zstd"] and info["chunks"]["zstd"] >= 3
+    assert info["topics"] == [
+        {"topic": topics.LASER_SAMPLE, "schema": LaserSample.__schema__, "schema_encoding": "jsonschema",
+         "message_encoding": "json", "messages": 301, "rate_hz": 100.0, "losses": {}},
+        {"topic": topics.LEAP_GESTURE, "schema": LeapGesture.__schema__, "schema_encoding": "jsonschema",
+         "message_encoding": "json", "messages": 31, "rate_hz": 10.0, "losses": {}}]
+    assert info["metadata"] == {"session": {"scenario": "teach", "seed": "4"}}
+    assert info["attachments"] == [{"name": "model.json", "media_type": "application/json", "bytes": 2}]
+
+
+def test_info_prints_the_same_as_a_table(cli, tmp_path: Path) -> None:
+    result = cli("info", _log(tmp_path / "log.mcap")).ok()
+    assert "332 messages over 3.000 s" in result.flat and "zstd" in result.flat
+    rows = [[cell.strip() for cell in line.split("│")[1:-1]] for line in result.stdout.splitlines()
+            if line.startswith("│")]
+    assert rows == [[topics.LASER_SAMPLE, LaserSample.__schema__, "json/jsonschema", "301", "100.0", ""],
+                    [topics.LEAP_GESTURE, LeapGesture.__schema__, "json/jsonschema", "31", "10.0", ""]]
+    assert "session: scenario=teach, seed=4" in result.stdout
+    assert "attachment model.json (application/json, 2 B)" in result.stdout
