@@ -345,6 +345,33 @@ def bench_view(runs: Annotated[int, typer.Option(help="Runs of each measurement;
     print_report("view", run(runs))
 
 
+@bench_app.command("soak")
+def bench_soak(
+    minutes: Annotated[float, typer.Option(help="Minutes to record (the goal run is 10).")] = 10.0,
+    seed: Annotated[int, typer.Option(help="Seed of the synthetic sensor events.")] = 0,
+) -> None:
+    """The sensor set at real rates into a recorder process: drops, memory over time, write latency."""
+    from .bench import print_report
+    from .bench.soak import run
+
+    print_report("soak", run(minutes, seed))
+
+
+@bench_app.command("all")
+def bench_all(
+    soak_minutes: Annotated[float, typer.Option(help="Minutes of the soak in this run.")] = 0.5,
+) -> None:
+    """Every registered bench, each in a process of its own with its defaults (a short soak), in one JSON."""
+    from .bench import print_report
+    from .bench.suite import run_all
+
+    names = [c.name or c.callback.__name__ for c in bench_app.registered_commands if c.name != "all"]
+    report = run_all(names, {"soak": ["--minutes", str(soak_minutes)]})
+    print_report("all", report)
+    if report["failed"]:
+        raise typer.Exit(1)
+
+
 GoldenNames = Annotated[Optional[list[str]], typer.Argument(help="Golden names (default: all).")]
 
 
@@ -416,6 +443,18 @@ def experiment_laser(
     directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}")
     run_laser(seed, users, directory)
     out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png")
+
+
+@app.command()
+def demo(
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output directory.")] = Path("eventlog-demo"),
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 1,
+) -> None:
+    """A short teach and a short laser experiment end to end: record over zenoh, replay, results, .rrd."""
+    from .demo import run as run_demo
+    from .experiment import output_directory
+
+    run_demo(output_directory(output, str(output)), seed)
 
 
 def main() -> None:
