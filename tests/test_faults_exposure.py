@@ -68,7 +68,7 @@ def test_play_run_and_publishers_only_connect(tmp_path: Path) -> None:
     clients = [
         subprocess.Popen(recorder_command("play", log, "--loop", "--connect", endpoint), stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True),
-        subprocess.Popen(recorder_command("run", "--consumers", "laser_drag", "--connect", endpoint), cwd=ROOT,
+        subprocess.Popen(recorder_command("run", "--consumers", "laser.drag", "--connect", endpoint), cwd=ROOT,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
         start_producer(endpoint, "eventlog/faults/exposure"),
     ]

@@ -69,7 +69,7 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _tools(original: Path, work: Path) -> dict[str, Callable[[Path], object]]:
-    specs = specs_for(["laser_drag", "laser_grasp"], {})
+    specs = specs_for(["laser.drag", "laser.grasp"], {})
     return {
         "info": describe,
         "recover": lambda p: recover(p, work / "recovered.mcap", force=True),
@@ -167,7 +167,7 @@ def test_command_line_sample(recording: Path, tmp_path: Path) -> None:
         damaged = tmp_path / f"{name}.mcap"
         damaged.write_bytes(content)
         for args in (["info", damaged], ["recover", damaged, "-o", tmp_path / f"{name}.recovered.mcap"],
-                     ["replay", damaged, "-o", tmp_path / f"{name}.results.mcap", "--consumers", "laser_drag"],
+                     ["replay", damaged, "-o", tmp_path / f"{name}.results.mcap", "--consumers", "laser.drag"],
                      ["diff", recording, damaged], ["view", damaged, "-o", tmp_path / f"{name}.rrd"]):
             result = run_cli(*args, timeout=CALL_LIMIT_S * 3)
             assert result.returncode in (0, 1, 2), (args, result.stderr)

@@ -29,38 +29,38 @@ def recordings(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 
 def test_replay_writes_derived_channels_and_provenance(cli, recordings: list[Path], tmp_path: Path) -> None:
     out = tmp_path / "one.results.mcap"
-    result = cli("replay", recordings[0], "-o", out, "--consumers", "laser_drag,laser_grasp")
+    result = cli("replay", recordings[0], "-o", out, "--consumers", "laser.drag,laser.grasp")
     assert result.code == 0, result.stderr
     with LogReader(out) as reader:
         names = {c.topic for c in reader.contents.channels.values()}
         provenance = {m.name: m.metadata for m in reader.contents.metadata}["provenance"]
         assert sum(1 for _ in reader.messages()) > 0
     assert names == {"eventlog/laser/drag", "eventlog/laser/grasp"}
-    assert set(provenance) >= {"input_sha256", "eventlog_version", "consumer.laser_drag", "consumer.laser_grasp"}
+    assert set(provenance) >= {"input_sha256", "eventlog_version", "consumer.laser.drag", "consumer.laser.grasp"}
 
 
 def test_several_inputs_in_parallel_match_one_by_one(cli, recordings: list[Path], tmp_path: Path) -> None:
     (tmp_path / "par").mkdir()
     (tmp_path / "seq").mkdir()
-    assert cli("replay", *recordings, "-o", tmp_path / "par", "-j", "2", "--consumers", "laser_drag").code == 0
+    assert cli("replay", *recordings, "-o", tmp_path / "par", "-j", "2", "--consumers", "laser.drag").code == 0
     for recording in recordings:
         single = tmp_path / "seq" / f"{recording.stem}.results.mcap"
-        assert cli("replay", recording, "-o", single, "--consumers", "laser_drag").code == 0
+        assert cli("replay", recording, "-o", single, "--consumers", "laser.drag").code == 0
         assert (tmp_path / "par" / single.name).read_bytes() == single.read_bytes()
 
 
 def test_a_parameter_changes_the_results(cli, recordings: list[Path], tmp_path: Path) -> None:
     a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
-    assert cli("replay", recordings[0], "-o", a, "--consumers", "laser_drag,laser_grasp").code == 0
-    assert cli("replay", recordings[0], "-o", b, "--consumers", "laser_drag,laser_grasp",
-               "--set", "laser_grasp.min_points=100000").code == 0
+    assert cli("replay", recordings[0], "-o", a, "--consumers", "laser.drag,laser.grasp").code == 0
+    assert cli("replay", recordings[0], "-o", b, "--consumers", "laser.drag,laser.grasp",
+               "--set", "laser.grasp.min_points=100000").code == 0
     assert a.read_bytes() != b.read_bytes()
 
 
 @pytest.mark.parametrize("args, message", [
     (["--consumers", "no_such"], "no consumer named no_such"),
-    (["--set", "laser_grasp.no_such=1"], "has no parameter no_such"),
-    (["--set", "laser_grasp.seed=\"x\""], "bad parameter"),
+    (["--set", "laser.grasp.no_such=1"], "has no parameter no_such"),
+    (["--set", "laser.grasp.seed=\"x\""], "bad parameter"),
     (["--set", "bad"], "expected consumer.param=value"),
 ])
 def test_bad_consumers_and_parameters(cli, recordings: list[Path], tmp_path: Path, args: list[str], message: str) -> None:
@@ -71,7 +71,7 @@ def test_bad_consumers_and_parameters(cli, recordings: list[Path], tmp_path: Pat
 
 def test_a_results_file_is_not_a_recording(cli, recordings: list[Path], tmp_path: Path) -> None:
     results = tmp_path / "r.mcap"
-    assert cli("replay", recordings[0], "-o", results, "--consumers", "laser_drag").code == 0
+    assert cli("replay", recordings[0], "-o", results, "--consumers", "laser.drag").code == 0
     assert "is a results file" in cli("replay", results, "-o", tmp_path / "again.mcap").one_line_error()
 
 

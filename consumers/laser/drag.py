@@ -35,7 +35,7 @@ class LaserDrag(Consumer):
     is closed there with ``released=False``.
     """
 
-    name = "laser_drag"
+    name = "laser.drag"
     version = "1"
     inputs = (topics.TRIAL, topics.LASER_BUTTON, topics.LASER_SAMPLE)
     outputs = {topics.LASER_DRAG: DragPoints}

@@ -69,7 +69,7 @@ def _paper_rate(population: str, object_ids: Sequence[str]) -> float:
 class LaserEvaluationConsumer(Consumer):
     """Collects each trial's object and result; at the end, one evaluation per population."""
 
-    name = "laser_evaluation"
+    name = "laser.evaluation"
     version = "1"
     Params = EvaluationParams
     inputs = (topics.TRIAL, topics.LASER_RESULT)

@@ -22,7 +22,7 @@ class LaserGraspPose(Consumer):
     given in the world frame. A drag that fixes no grasp gives ``found=False`` and the reason.
     """
 
-    name = "laser_grasp"
+    name = "laser.grasp"
     version = "1"
     Params = InstructionParams
     inputs = (topics.LASER_POSE, topics.LASER_DRAG)

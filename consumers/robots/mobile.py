@@ -29,7 +29,7 @@ ROBOT = "mobile_manipulator"
 class MobileGrasp(Consumer):
     """Executes every laser grasp instruction on a simulated mobile manipulator and reports the result."""
 
-    name = "laser_robot"
+    name = "laser.robot"
     version = "1"
     Params = MobileParams
     inputs = (topics.TRIAL, topics.LASER_POSE, topics.TRUTH_OBJECT, topics.LASER_GRASP)

@@ -60,7 +60,7 @@ def down_pose(position: np.ndarray, theta: float) -> np.ndarray:
 class TeachArm(Consumer):
     """Executes the teach arm's motions in pybullet and publishes its commands and joint states."""
 
-    name = "teach_arm"
+    name = "teach.arm"
     version = "1"
     Params = TeachArmParams
     inputs = (topics.TRIAL, BASELINE_GRASP, TEACH_COMMAND)
