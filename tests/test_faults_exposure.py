@@ -12,7 +12,6 @@ import ast
 import ipaddress
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
