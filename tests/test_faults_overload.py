@@ -85,7 +85,7 @@ def test_flood_fills_the_bounded_queue_and_counts_drops(tmp_path: Path) -> None:
             publisher.publish_bytes(topics.LASER_SAMPLE, laser_payload(seq), LaserSample.__schema__)
             if seq < WARM_UP:
                 time.sleep(0.03)
-        time.sleep(0.5)  # let the last samples arrive before the recorder stops listening
+        time.sleep(1.0)  # let the last samples arrive before the recorder stops listening
     recorder.send_signal(signal.SIGTERM)
     out, err = recorder.communicate(timeout=60)
     done.set()
