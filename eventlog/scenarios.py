@@ -1,8 +1,8 @@
 """The two experiments as event streams: producers wired to the consumers that answer them live.
 
 In the teach scenario the simulated user starts from the robot's proposed grasp, so each trial's
-sensor events go through the same baseline consumers that replay runs, and their proposal is
-handed back to the producer.
+sensor events go through the same lapel and baseline consumers that replay runs, and their
+proposal is handed back to the producer.
 """
 
 from __future__ import annotations
@@ -10,11 +10,10 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 
-from consumers import CONSUMERS
-from schemas import Event, GraspPoint
-from schemas.teach import BASELINE_GRASP
+from consumers.teach import Proposer
+from schemas import Event, GraspPoint, TrialStart
 
-from .consumer_setup import build_graph, specs_for
+from .consumer_setup import specs_for
 from .errors import EventlogError
 
 SCENARIOS = ("teach", "laser")
@@ -47,30 +46,20 @@ class ScenarioArgs:
         return {k: v for k, v in asdict(self).items() if k not in ("scenario", "seed")}
 
 
-def upstream_of(topic: str) -> list[str]:
-    """The consumers needed to derive ``topic``: its writer and everything that feeds it."""
-    writers = {t: name for name, cls in CONSUMERS.items() for t in cls.outputs}
-    needed: list[str] = []
-    pending = [topic]
-    while pending:
-        name = writers.get(pending.pop())
-        if name is not None and name not in needed:
-            needed.append(name)
-            pending.extend(CONSUMERS[name].inputs)
-    return sorted(needed)
+def baseline_proposer() -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
+    """``propose(trial_events)``: the robot's baseline grasp, by the replay's own lapel and baseline consumers.
 
-
-def baseline_proposer(settings: dict[str, dict[str, object]] | None = None) -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
-    """``propose(trial_events)``: the robot's baseline grasp for one trial, by the replay consumers."""
-    specs = specs_for(upstream_of(BASELINE_GRASP), settings or {})
+    The lapel model is the file the ``teach.lapel`` parameters name, read here by the shell.
+    """
+    lapel = specs_for(["teach.lapel"], {})[0]
+    proposer = Proposer(lapel.files["model"], lapel.params)
 
     def propose(events: Sequence[tuple[str, Event]]) -> GraspPoint:
-        graph = build_graph(specs)
-        derived = [d for topic, event in events for d in graph.feed(topic, event)] + graph.finish()
-        proposals = [event for topic, event in derived if topic == BASELINE_GRASP]
-        if not proposals or not isinstance(proposals[-1], GraspPoint):
-            raise EventlogError("the baseline consumers proposed no grasp for a trial")
-        return proposals[-1]
+        proposal = proposer(events)
+        if proposal is None:
+            trial = next((e.trial for _, e in events if isinstance(e, TrialStart)), -1)
+            raise EventlogError(f"the baseline consumers proposed no grasp for teach trial {trial}")
+        return proposal
 
     return propose
 
