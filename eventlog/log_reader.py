@@ -194,7 +194,7 @@ class LogReader:
             self._damaged(contents, e)
 
     def _damaged(self, contents: LogContents, error: BaseException) -> None:
-        contents.cut = _describe(error) if _ends_with_magic(self._file) else CUT_SHORT
+        contents.cut = _describe(error) if ends_with_magic(self._file) else CUT_SHORT
         if not self.partial:
             raise EventlogError(f"{self.path}: {contents.cut}; `eventlog recover` keeps what is whole") from None
 
@@ -285,7 +285,7 @@ def _file_size(f: io.BufferedReader) -> int:
     return size
 
 
-def _ends_with_magic(f: io.BufferedReader) -> bool:
+def ends_with_magic(f: io.BufferedReader) -> bool:
     """Whether the file ends as a finished MCAP does; one that does not was cut short, whatever broke first."""
     position = f.tell()
     size = f.seek(0, io.SEEK_END)

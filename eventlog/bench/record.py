@@ -4,7 +4,7 @@ Two workloads: small events (laser samples, about 100 B of JSON each) and Kinect
 (640x480 16UC1 of a smooth table-and-shirt surface with the Kinect's noise and quantisation).
 The recorder is a real ``eventlog record`` process listening on a free loopback port; this process
 publishes pre-encoded payloads into it as fast as zenoh takes them and stops it with SIGTERM once it
-reports every sample taken; its time runs until the process has closed the file and exited. The same
+reports every sample taken; its time runs until the file is closed (ends with the MCAP magic). The same
 payloads are then written straight with ``mcap.Writer`` (same chunk size, compression and indexes);
 ``ratio`` is recorder throughput over that, each side the best of ``repeat`` runs.
 """
@@ -28,7 +28,7 @@ from schemas import Event, Header, LaserSample, RawImage, topics
 from ..bus import EventPublisher, free_endpoint, open_session
 from ..codec import encode
 from ..errors import EventlogError
-from ..log_reader import LogReader
+from ..log_reader import LogReader, ends_with_magic
 from ..log_writer import CHUNK_BYTES, _schema_bytes
 from ..scenario import FlowControl, _wait_until_connected
 from . import throughput
@@ -114,9 +114,9 @@ def recorder_command(*args: str | Path) -> list[str]:
 
 
 def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
-    """Publish the workload into an ``eventlog record`` process; time it until the process has closed the file.
+    """Publish the workload into an ``eventlog record`` process; time it until the file is closed.
 
-    That includes the recorder's exit; ``seconds_until_taken`` is when it reported every sample written.
+    ``seconds_until_taken`` is when it reported every sample written (before the last chunk and summary).
     """
     endpoint = free_endpoint()
     recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint),
@@ -134,8 +134,9 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
             flow.wait(len(workload.payloads), timeout_s=STOP_TIMEOUT_S)
             taken = time.perf_counter()
             recorder.send_signal(signal.SIGTERM)
-            recorder.wait(STOP_TIMEOUT_S)
+            _wait_closed(output, recorder)
             closed = time.perf_counter()
+            recorder.wait(STOP_TIMEOUT_S)
             publisher.close()
             flow.close()
         finally:
@@ -151,6 +152,16 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
     return {**throughput(len(workload.payloads), workload.payload_bytes, closed - start),
             "seconds_until_taken": round(taken - start, 4), "recorded_messages": recorded,
             "file_bytes": output.stat().st_size}
+
+
+def _wait_closed(output: Path, recorder: subprocess.Popen[str]) -> None:
+    """Return once ``output`` ends with the MCAP magic (summary and footer written) or the recorder is gone."""
+    deadline = time.monotonic() + STOP_TIMEOUT_S
+    while recorder.poll() is None and time.monotonic() < deadline:
+        with open(output, "rb") as f:
+            if ends_with_magic(f):
+                return
+        time.sleep(0.001)
 
 
 def write_with_mcap(workload: Workload, output: Path) -> dict[str, Any]:
