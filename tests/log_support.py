@@ -1,12 +1,10 @@
-"""Helpers of the event log tests: small events, logs written from them, and a recorder process."""
+"""Helpers of the event log tests: small events, logs written from them, their sequence numbers."""
 
 from __future__ import annotations
 
-import subprocess
 from collections.abc import Iterable
 from pathlib import Path
 
-from eventlog.bench.record import recorder_command
 from eventlog.log_reader import LogReader
 from eventlog.log_writer import LogWriter
 from schemas import Event, Header, LaserButton, LaserSample, LeapGesture, Vector3, topics
@@ -55,12 +53,3 @@ def sequences(path: Path, partial: bool = False) -> dict[str, list[int]]:
         for m in reader.messages(raw=True):
             found.setdefault(m.topic, []).append(m.sequence)
     return found
-
-
-def start_recorder(output: Path, endpoint: str, *extra: str) -> subprocess.Popen[str]:
-    """An ``eventlog record`` process listening on ``endpoint``, returned once it is subscribed."""
-    process = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint, *extra),
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    line = process.stderr.readline()
-    assert line.startswith("recording"), line + process.stderr.read()
-    return process

@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import time
 from pathlib import Path
 
-from eventlog.bus import EventPublisher, open_session
 from eventlog.codec import encode
 from eventlog.log_reader import LogReader
-from eventlog.scenario import FlowControl, _wait_until_connected
+from eventlog.scenario import FlowControl
 from schemas import LaserSample, topics
 
-from .log_support import START_NS, gesture, laser, sequences, start_recorder
-
-STOP_TIMEOUT_S = 20
+from .faults_support import STOP_TIMEOUT_S, publisher_to, start_recorder, stop_recorder
+from .log_support import START_NS, gesture, laser, sequences
 
 
 def _table(stdout: str) -> dict[str, list[str]]:
@@ -25,14 +22,11 @@ def _table(stdout: str) -> dict[str, list[str]]:
     return {row[0]: row[1:] for row in rows}
 
 
-def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(endpoint: str, tmp_path: Path) -> None:
+def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(tmp_path: Path) -> None:
     output = tmp_path / "session.mcap"
-    recorder = start_recorder(output, endpoint)
-    session = open_session([], [endpoint])
-    try:
+    recorder, endpoint = start_recorder(output)
+    with publisher_to(endpoint) as (session, publisher):
         flow = FlowControl(session, window=0)
-        publisher = EventPublisher(session)
-        _wait_until_connected(session)
         for seq in range(200):
             publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 5_000_000))
             if seq % 10 == 0:
@@ -40,11 +34,9 @@ def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(endpoin
         publisher.publish_bytes("eventlog/mystery", b'{"header":{"seq":0,"stamp_ns":1}}', "eventlog.Mystery")
         publisher.publish_bytes(topics.LASER_SAMPLE, b'{"header":{"seq":200}}', LaserSample.__schema__)
         flow.wait(222, timeout_s=STOP_TIMEOUT_S)
-        recorder.send_signal(signal.SIGTERM)
-        stdout, stderr = recorder.communicate(timeout=STOP_TIMEOUT_S)
-    finally:
-        session.close()
-    assert recorder.returncode == 0, stderr
+        code, stdout, stderr = stop_recorder(recorder, signal.SIGTERM)
+        flow.close()
+    assert code == 0, stderr
     assert "Traceback" not in stdout + stderr
     table = _table(stdout)
     columns = table["topic"]
@@ -59,14 +51,11 @@ def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(endpoin
     assert sequences(output)[topics.LASER_SAMPLE] == list(range(200))
 
 
-def test_sigkill_leaves_a_file_that_recovers_all_but_at_most_the_last_second(endpoint: str, cli, tmp_path: Path) -> None:
+def test_sigkill_leaves_a_file_that_recovers_all_but_at_most_the_last_second(cli, tmp_path: Path) -> None:
     output = tmp_path / "killed.mcap"
-    recorder = start_recorder(output, endpoint)
-    session = open_session([], [endpoint])
+    recorder, endpoint = start_recorder(output)
     published: list[float] = []
-    try:
-        publisher = EventPublisher(session)
-        _wait_until_connected(session)
+    with publisher_to(endpoint) as (_, publisher):
         start = time.monotonic()
         for seq in range(250):  # 2.5 s at 100 Hz, at the pace of the stamps
             time.sleep(max(0.0, start + seq * 0.01 - time.monotonic()))
@@ -74,10 +63,7 @@ def test_sigkill_leaves_a_file_that_recovers_all_but_at_most_the_last_second(end
                                     LaserSample.__schema__)
             published.append(time.monotonic())
         killed_at = time.monotonic()
-        os.kill(recorder.pid, signal.SIGKILL)
-        recorder.communicate(timeout=STOP_TIMEOUT_S)
-    finally:
-        session.close()
+        stop_recorder(recorder, signal.SIGKILL)
     assert "damaged: the file is cut short" in cli("info", output).ok().flat
     cli("recover", output, "-o", tmp_path / "recovered.mcap").ok()
     kept = sequences(tmp_path / "recovered.mcap")[topics.LASER_SAMPLE]
