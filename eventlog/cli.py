@@ -345,6 +345,28 @@ def bench_view(runs: Annotated[int, typer.Option(help="Runs of each measurement;
     print_report("view", run(runs))
 
 
+@bench_app.command("produce")
+def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorded over zenoh.")] = 50) -> None:
+    """Simulated seconds per wall second of each scenario, the 50-trial teach recording, depth costs."""
+    from .bench import print_report
+    from .bench.produce import run
+
+    if trials < 1:
+        raise EventlogError("--trials must be >= 1")
+    print_report("produce", run(trials))
+
+
+@bench_app.command("finddd")
+def bench_finddd(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 5) -> None:
+    """FINDDD descriptors: ms per dense 640x480 frame and per collar box."""
+    from .bench import print_report
+    from .bench.finddd import run
+
+    if runs < 1:
+        raise EventlogError("--runs must be >= 1")
+    print_report("finddd", run(runs))
+
+
 @bench_app.command("soak")
 def bench_soak(
     minutes: Annotated[float, typer.Option(help="Minutes to record (the goal run is 10).")] = 10.0,

@@ -1,0 +1,56 @@
+"""``eventlog bench finddd``: FINDDD descriptors of a simulated Kinect frame, dense and per collar box.
+
+Goal: a dense 640x480 frame in at most 100 ms, twenty times faster than the "few seconds" of
+the original C++ (Ramisa et al. 2013).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from consumers.teach.camera import Intrinsics, depth_metres
+from consumers.teach.collar import collar_descriptors
+from consumers.teach.finddd import FindddParams, finddd
+from schemas import CameraCalibration, CollarBox, RawImage, topics
+
+from ..scenarios import ScenarioArgs, scenario_events
+
+
+def _frame() -> tuple[np.ndarray, Intrinsics, tuple[int, int, int, int]]:
+    """The first depth frame of a teach session, its intrinsics and its collar box."""
+    depth = calibration = None
+    for topic, event in scenario_events(ScenarioArgs("teach", seed=1, trials=1, frames_per_trial=1)):
+        if topic == topics.KINECT_CALIBRATION and isinstance(event, CameraCalibration):
+            calibration = event
+        elif topic == topics.KINECT_DEPTH and isinstance(event, RawImage):
+            depth = depth_metres(event)
+        elif topic == topics.COLLAR_BOX and isinstance(event, CollarBox) and depth is not None and calibration:
+            return depth, Intrinsics.from_calibration(calibration), (event.u0, event.v0, event.u1, event.v1)
+    raise RuntimeError("the teach session published no collar box")
+
+
+def _best_ms(work, runs: int) -> float:
+    best = float("inf")
+    for _ in range(runs):
+        start = time.perf_counter()
+        work()
+        best = min(best, time.perf_counter() - start)
+    return round(best * 1000, 2)
+
+
+def run(runs: int = 5) -> dict[str, Any]:
+    """Dense-frame and collar-box descriptor times, best of ``runs``."""
+    depth, intr, box = _frame()
+    params = FindddParams()
+    buffer = np.empty((params.dims, *depth.shape), np.float32)
+    return {
+        "goals": {"dense_frame_ms": "<= 100"},
+        "descriptor_dims": params.dims,
+        "dense_frame_ms": _best_ms(lambda: finddd(depth, intr, params, out=buffer), runs),
+        "dense_frame_new_buffer_ms": _best_ms(lambda: finddd(depth, intr, params), runs),
+        "collar_box": {"width": box[2] - box[0], "height": box[3] - box[1],
+                       "ms": _best_ms(lambda: collar_descriptors(depth, intr, box, params), runs)},
+    }
