@@ -45,9 +45,6 @@ class Stream:
     schema: str
     payload: Callable[[int], bytes]
 
-    def stamp_ns(self, seq: int) -> int:
-        return round(seq * 1e9 / self.rate_hz)
-
 
 def _depth(seed: int) -> Callable[[int], bytes]:
     rng = np.random.default_rng(seed)
