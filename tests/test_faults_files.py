@@ -119,7 +119,8 @@ def test_cut_at_every_record_boundary_and_inside_every_record(recording: Path, t
     assert partial > len(cuts) // 2  # most cut files still describe what they hold
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(flips=st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.integers(1, 255)), min_size=1, max_size=4))
 def test_flipped_bytes(recording: Path, tmp_path: Path, flips: list[tuple[float, int]]) -> None:
     data = bytearray(recording.read_bytes())
