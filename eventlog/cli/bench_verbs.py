@@ -1,0 +1,99 @@
+"""``eventlog bench ...``: each benchmark prints one JSON document with the machine and versions."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from ..errors import EventlogError
+from .options import app
+
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks; each prints JSON with the machine and versions.")
+app.add_typer(bench_app, name="bench")
+
+
+@bench_app.command("record")
+def bench_record(
+    small: Annotated[int, typer.Option(help="Small events (laser samples, ~100 B of JSON).")] = 100_000,
+    frames: Annotated[int, typer.Option(help="640x480 16-bit depth frames.")] = 150,
+    repeat: Annotated[int, typer.Option(help="Runs of each side; the fastest counts.")] = 3,
+    seed: Annotated[int, typer.Option(help="Seed of the synthetic payloads.")] = 0,
+) -> None:
+    """Recording throughput over zenoh loopback beside writing the same payloads with mcap.Writer."""
+    from ..bench import print_report
+    from ..bench.record import run
+
+    if min(small, frames, repeat) < 1:
+        raise EventlogError("--small, --frames and --repeat must be >= 1")
+    print_report("record", run(small, frames, seed, repeat))
+
+@bench_app.command("replay")
+def bench_replay(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 3) -> None:
+    """Replay speed of a teach and a laser recording through all consumers, and typed vs bare reading."""
+    from ..bench import print_report
+    from ..bench.replay import run
+
+    if runs < 1:
+        raise EventlogError("--runs must be >= 1")
+    print_report("replay", run(runs))
+
+
+@bench_app.command("view")
+def bench_view(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 3) -> None:
+    """Seconds to convert a teach recording into a rerun .rrd, beside its replay time."""
+    from ..bench import print_report
+    from ..bench.view import run
+
+    if runs < 1:
+        raise EventlogError("--runs must be >= 1")
+    print_report("view", run(runs))
+
+
+@bench_app.command("produce")
+def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorded over zenoh.")] = 50) -> None:
+    """Simulated seconds per wall second of each scenario, the 50-trial teach recording, depth costs."""
+    from ..bench import print_report
+    from ..bench.produce import run
+
+    if trials < 1:
+        raise EventlogError("--trials must be >= 1")
+    print_report("produce", run(trials))
+
+
+@bench_app.command("finddd")
+def bench_finddd(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 5) -> None:
+    """FINDDD descriptors: ms per dense 640x480 frame and per collar box."""
+    from ..bench import print_report
+    from ..bench.finddd import run
+
+    if runs < 1:
+        raise EventlogError("--runs must be >= 1")
+    print_report("finddd", run(runs))
+
+
+@bench_app.command("soak")
+def bench_soak(
+    minutes: Annotated[float, typer.Option(help="Minutes to record (the goal run is 10).")] = 10.0,
+    seed: Annotated[int, typer.Option(help="Seed of the synthetic sensor events.")] = 0,
+) -> None:
+    """The sensor set at real rates into a recorder process: drops, memory over time, write latency."""
+    from ..bench import print_report
+    from ..bench.soak import run
+
+    print_report("soak", run(minutes, seed))
+
+
+@bench_app.command("all")
+def bench_all(
+    soak_minutes: Annotated[float, typer.Option(help="Minutes of the soak in this run.")] = 0.5,
+) -> None:
+    """Every registered bench, each in a process of its own with its defaults (a short soak), in one JSON."""
+    from ..bench import print_report
+    from ..bench.suite import run_all
+
+    names = [c.name or c.callback.__name__ for c in bench_app.registered_commands if c.name != "all"]
+    report = run_all(names, {"soak": ["--minutes", str(soak_minutes)]})
+    print_report("all", report)
+    if report["failed"]:
+        raise typer.Exit(1)

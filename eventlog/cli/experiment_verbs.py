@@ -1,0 +1,59 @@
+"""The papers' experiments end to end, the demo, and training the models they use."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from ..console import out
+from ..train import train_app
+from .options import app
+
+app.add_typer(train_app, name="train")
+experiment_app = typer.Typer(no_args_is_help=True, help="The papers' experiments, end to end.")
+app.add_typer(experiment_app, name="experiment")
+
+
+@experiment_app.command("teach")
+def experiment_teach(
+    trials: Annotated[int, typer.Option(help="Trials (the paper has 50).")] = 50,
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    buttons: Annotated[int, typer.Option(help="Shirt buttons closed, 1 or 2.")] = 2,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+) -> None:
+    """Teaching grasps: record, replay, and print baseline vs VAR beside the paper's tables."""
+    from ..experiment import output_directory
+    from ..experiment_teach import run as run_teach
+
+    directory = output_directory(output, f"teach-experiment-seed{seed}-b{buttons}")
+    run_teach(trials, seed, buttons, directory)
+    out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png")
+
+
+@experiment_app.command("laser")
+def experiment_laser(
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+) -> None:
+    """Laser one-drag: record, replay, and print per-object grasp success beside the paper's."""
+    from ..experiment import output_directory
+    from ..experiment_laser import run as run_laser
+
+    directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}")
+    run_laser(seed, users, directory)
+    out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png")
+
+
+@app.command()
+def demo(
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output directory.")] = Path("eventlog-demo"),
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 1,
+) -> None:
+    """A short teach and a short laser experiment end to end: record over zenoh, replay, results, .rrd."""
+    from ..demo import run as run_demo
+    from ..experiment import output_directory
+
+    run_demo(output_directory(output, str(output)), seed)

@@ -1,0 +1,161 @@
+"""Verbs on the bus and on one log: record, play, info, recover."""
+
+from __future__ import annotations
+
+import json
+import signal
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Optional
+
+import typer
+from rich.table import Table
+
+from ..bus import DEFAULT_LISTEN, KEY_ROOT, open_session
+from ..console import err, human_bytes, out
+from ..errors import EventlogError
+from .options import Connect, Listen, app, stop_on_signals
+
+if TYPE_CHECKING:
+    from ..scenarios import ScenarioArgs
+
+
+@app.command()
+def record(
+    keyexprs: Annotated[Optional[list[str]], typer.Argument(help="Key expressions to record.")] = None,
+    output: Annotated[Path, typer.Option("-o", "--output", help="MCAP file to write.")] = Path("session.mcap"),
+    listen: Listen = [],
+    connect: Connect = [],
+    duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
+    scenario: Annotated[Optional[str], typer.Option(help="Run simulated producers: teach or laser.")] = None,
+    trials: Annotated[int, typer.Option(help="Scenario trials.")] = 10,
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    buttons: Annotated[int, typer.Option(help="Teach: shirt buttons closed, 1 or 2.")] = 2,
+    users: Annotated[int, typer.Option(help="Laser: simulated users after the ideal one.")] = 0,
+    realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
+) -> None:
+    """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration.
+
+    With --scenario, simulated producers publish the experiment over zenoh into the recorder.
+    """
+    from ..output import check_output
+    from ..recorder import Recorder
+
+    check_output(output, force=force)
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
+    if scenario is not None:
+        from ..scenarios import ScenarioArgs
+
+        record_scenario(ScenarioArgs(scenario, seed, trials, buttons, users), output, realtime)
+        return
+    stop = stop_on_signals()
+    session = open_session(listen or ([] if connect else [DEFAULT_LISTEN]), connect)
+    recorder = Recorder(session, output, keyexprs or [KEY_ROOT], on_stop=stop.set)
+    err.print(f"recording {', '.join(keyexprs or [KEY_ROOT])} into {output} (Ctrl-C to stop)")
+    stop.wait(duration)
+    try:
+        recorder.stop()
+    finally:
+        session.close()
+        print_recording(output, recorder.stats, recorder.stopped())
+
+
+def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None:
+    """Run a scenario's producers into a recorder and print what was recorded."""
+    from ..scenario import record_session
+    from ..scenarios import scenario_events
+
+    options.check()
+    err.print(f"recording scenario {options.scenario} (seed {options.seed}) into {output}")
+    report = record_session(scenario_events(options), output, scenario=options.scenario, seed=options.seed,
+                            extra=options.metadata(), realtime=realtime)
+    print_recording(output, report.recorded)
+    err.print(f"{report.simulated_s:.1f} simulated s in {report.wall_s:.1f} s wall")
+    if report.producer_error:
+        raise EventlogError(f"a producer failed ({report.producer_error}); the file holds everything before it; "
+                            f"topics stopped: {', '.join(report.stopped_topics)}")
+
+
+def print_recording(output: Path, stats: dict, stopped: dict[str, float] | None = None) -> None:
+    """The per-topic table a recording ends with: messages, bytes, every kind of loss, topics that stopped."""
+    table = Table(title=f"{output}")
+    for column in ("topic", "schema", "messages", "bytes", "dropped", "gaps", "restarts", "invalid", "oversized"):
+        table.add_column(column, justify="left" if column in ("topic", "schema") else "right")
+    for topic, s in sorted(stats.items()):
+        table.add_row(topic, s.schema, str(s.messages), human_bytes(s.bytes), str(s.dropped), str(s.gaps),
+                      str(s.restarts), str(s.invalid), str(s.oversized))
+    out.print(table)
+    if stopped:
+        out.print("stopped before the end: " + ", ".join(f"{t} (silent {s:.1f} s)" for t, s in stopped.items()))
+
+
+@app.command()
+def play(
+    file: Annotated[Path, typer.Argument(help="MCAP file to publish.")],
+    rate: Annotated[float, typer.Option(help="Speed factor; 0 = as fast as possible.")] = 1.0,
+    topics: Annotated[Optional[list[str]], typer.Option("--topics", help="Only these topics.")] = None,
+    loop: Annotated[bool, typer.Option("--loop", help="Start again at the end.")] = False,
+    start: Annotated[float, typer.Option(help="Skip this many seconds from the start.")] = 0.0,
+    listen: Listen = [],
+    connect: Connect = [],
+) -> None:
+    """Publish a log back onto zenoh with its recorded timing (like ``ros2 bag play``)."""
+    from ..log_reader import LogReader
+    from ..player import play as play_log
+
+    if rate < 0:
+        raise EventlogError("--rate must be >= 0")
+    LogReader(file).close()
+    stop = stop_on_signals()
+    session = open_session(listen or ([] if connect else [DEFAULT_LISTEN]), connect)
+    try:
+        sent = play_log(file, session, rate=rate, topics=topics, start_s=start, loop=loop, stop=stop)
+    finally:
+        session.close()
+    err.print(f"published {sent} messages from {file}")
+
+
+@app.command()
+def info(
+    file: Annotated[Path, typer.Argument(help="MCAP file.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Duration, topics with counts and rates, schemas, size, compression, metadata and losses."""
+    from ..info import describe
+
+    d = describe(file)
+    if as_json:
+        out.print_json(json.dumps(d))
+        return
+    out.print(f"[bold]{d['path']}[/]  {human_bytes(d['size_bytes'])}  "
+              f"{d['messages']} messages over {d['duration_s']:.3f} s  "
+              f"chunks: {', '.join(f'{n} {c}' for c, n in d['chunks'].items()) or 'none'}"
+              f"{'' if d['indexed'] else '  (no index)'}")
+    if d["cut"]:
+        out.print(f"[yellow]damaged: {d['cut']}; `eventlog recover` rewrites it[/]")
+    table = Table()
+    for column in ("topic", "schema", "encoding", "messages", "rate Hz", "losses"):
+        table.add_column(column, justify="right" if column in ("messages", "rate Hz") else "left")
+    for t in d["topics"]:
+        losses = ", ".join(f"{k} {v}" for k, v in t["losses"].items())
+        table.add_row(t["topic"], t["schema"] or "(none)", f"{t['message_encoding']}/{t['schema_encoding'] or '-'}",
+                      str(t["messages"]), "" if t["rate_hz"] is None else f"{t['rate_hz']:.1f}", losses)
+    out.print(table)
+    for name, values in d["metadata"].items():
+        out.print(f"[bold]{name}[/]: " + ", ".join(f"{k}={v}" for k, v in values.items()))
+    for a in d["attachments"]:
+        out.print(f"attachment {a['name']} ({a['media_type']}, {human_bytes(a['bytes'])})")
+
+
+@app.command()
+def recover(
+    file: Annotated[Path, typer.Argument(help="Cut or damaged MCAP file.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="MCAP file to write.")],
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
+) -> None:
+    """Rewrite a cut file (writer killed) keeping every complete message."""
+    from ..recover import recover as recover_log
+
+    r = recover_log(file, output, force=force)
+    out.print(f"recovered {r.messages} messages on {r.topics} topics, {r.metadata} metadata, "
+              f"{r.attachments} attachments into {output}" + (f" ({r.cut})" if r.cut else " (input was whole)"))

@@ -1,0 +1,26 @@
+"""What the verbs share: the app, the zenoh and consumer options, and stopping on signals."""
+
+from __future__ import annotations
+
+import signal
+import threading
+from typing import Annotated, Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Record, replay, diff and view robot grasping experiments.")
+
+Listen = Annotated[list[str], typer.Option("--listen", help="zenoh endpoint to listen on (repeatable).")]
+Connect = Annotated[list[str], typer.Option("--connect", help="zenoh endpoint to connect to (repeatable).")]
+ConsumersOpt = Annotated[Optional[str], typer.Option("--consumers", help="Comma-separated consumer names "
+                                                    "(default: all that the input feeds).")]
+SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="consumer.param=value (repeatable).")]
+
+
+def stop_on_signals() -> threading.Event:
+    """An event set by Ctrl-C or SIGTERM, so long-running verbs finish their files cleanly."""
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    return stop
