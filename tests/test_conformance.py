@@ -2,14 +2,12 @@
 
 The suite's files come from another writer, with a message encoding (``a``) and a schema encoding
 (``c``) eventlog does not know: each verb must list them with the counts of the suite's listing,
-show what it cannot decode raw, keep everything it copies, and never crash. Verbs still to come
-are run once they are registered in ``eventlog.cli.app`` (the test says so, and passes, before).
+show what it cannot decode raw, keep everything it copies, and never crash.
 """
 
 from __future__ import annotations
 
 import json
-import warnings
 from collections import Counter
 from pathlib import Path
 
@@ -59,11 +57,9 @@ def _check_contents(case: Case, path: Path) -> None:
         (a.name, a.media_type, a.data, a.log_time, a.create_time) for a in case.of_type(Attachment)]
 
 
-def _ran(verb: str, verbs: frozenset[str]) -> bool:
-    """Whether ``eventlog VERB`` exists to be run; says so when it does not yet."""
-    if verb not in verbs:
-        warnings.warn(f"`eventlog {verb}` is not registered in eventlog.cli.app yet: not run on the conformance files")
-    return verb in verbs
+def _require(verb: str, verbs: frozenset[str]) -> None:
+    """Every reading verb must handle these files: one that is not registered fails the test."""
+    assert verb in verbs, f"`eventlog {verb}` is not registered in eventlog.cli.app"
 
 
 def test_the_suite_is_all_there() -> None:
@@ -132,39 +128,39 @@ def test_recover_copies_everything_it_lists(case: Case, workdir: Path, cli, tmp_
 
 @by_name
 def test_replay_derives_nothing_from_foreign_channels(case: Case, workdir: Path, cli, verbs, tmp_path: Path) -> None:
-    if _ran("replay", verbs):
-        output = tmp_path / "results.mcap"
-        result = cli("replay", conformance.source(case, workdir), "-o", output).ok()
-        assert "0 derived" in result.flat
-        with LogReader(output) as reader:
-            assert list(reader.messages()) == []
+    _require("replay", verbs)
+    output = tmp_path / "results.mcap"
+    result = cli("replay", conformance.source(case, workdir), "-o", output).ok()
+    assert "0 derived" in result.flat
+    with LogReader(output) as reader:
+        assert list(reader.messages()) == []
 
 
 @by_name
 def test_diff_of_a_file_with_itself_is_the_same(case: Case, workdir: Path, cli, verbs) -> None:
-    if _ran("diff", verbs):
-        path = conformance.source(case, workdir)
-        result = cli("diff", path, path, "--json").ok()
-        report = json.loads(result.stdout)
-        assert report["same"]
-        assert {t["topic"]: (t["count_a"], t["count_b"]) for t in report["topics"]} == {
-            topic: (n, n) for topic, n in case.topics.items()}
+    _require("diff", verbs)
+    path = conformance.source(case, workdir)
+    result = cli("diff", path, path, "--json").ok()
+    report = json.loads(result.stdout)
+    assert report["same"]
+    assert {t["topic"]: (t["count_a"], t["count_b"]) for t in report["topics"]} == {
+        topic: (n, n) for topic, n in case.topics.items()}
 
 
 @by_name
 def test_view_writes_a_rerun_recording(case: Case, workdir: Path, cli, verbs, tmp_path: Path) -> None:
-    if _ran("view", verbs):
-        output = tmp_path / "view.rrd"
-        result = cli("view", conformance.source(case, workdir), "-o", output).ok()
-        assert output.stat().st_size > 0
+    _require("view", verbs)
+    output = tmp_path / "view.rrd"
+    cli("view", conformance.source(case, workdir), "-o", output).ok()
+    assert output.stat().st_size > 0
 
 
 @by_name
 def test_play_publishes_every_message(case: Case, workdir: Path, cli, verbs) -> None:
-    if _ran("play", verbs):
-        path = conformance.source(case, workdir)
-        result = cli("play", path, "--rate", "0", "--listen", free_endpoint()).ok()
-        assert " ".join(result.stderr.split()) == f"published {sum(case.topics.values())} messages from {path}"
+    _require("play", verbs)
+    path = conformance.source(case, workdir)
+    result = cli("play", path, "--rate", "0", "--listen", free_endpoint()).ok()
+    assert " ".join(result.stderr.split()) == f"published {sum(case.topics.values())} messages from {path}"
 
 
 def test_a_git_lfs_pointer_is_named_as_one(cli) -> None:
