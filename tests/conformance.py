@@ -1,6 +1,6 @@
 """The MCAP conformance suite's files, as the tests read them: real when present, rebuilt otherwise.
 
-``/work/shared/mcap-conformance`` (or ``$EVENTLOG_MCAP_CONFORMANCE``) holds, for each variant, a
+``../shared/mcap-conformance`` beside the checkout (or ``$EVENTLOG_MCAP_CONFORMANCE``) holds, for each variant, a
 ``.json`` listing the records of the file and the ``.mcap`` beside it. Here those ``.mcap`` are
 Git LFS pointers, so a case whose ``.mcap`` is not MCAP is rebuilt from its listing with the
 low-level ``mcap.records`` classes, in the layout of the suite's writer: the listed records in
@@ -29,7 +29,8 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, McapRecord, Message, MessageIndex, Metadata, Schema
 
-CONFORMANCE_DIR = Path(os.environ.get("EVENTLOG_MCAP_CONFORMANCE", "/work/shared/mcap-conformance"))
+CONFORMANCE_DIR = Path(os.environ.get("EVENTLOG_MCAP_CONFORMANCE",
+                                      Path(__file__).resolve().parents[2] / "shared" / "mcap-conformance"))
 MAGIC = b"\x89MCAP0\r\n"
 PADDING = b"\x01\xff\xff"
 """What the suite's writer appends inside the length of a padded record."""
