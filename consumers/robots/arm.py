@@ -87,12 +87,12 @@ class Arm:
         pb.resetBasePositionAndOrientation(self.body, list(position), list(orientation), physicsClientId=self.client)
 
     def set_arm(self, q: Sequence[float]) -> None:
-        """Place the arm joints at ``q`` (no dynamics)."""
+        """Place the arm joints at ``q``, at rest (no dynamics)."""
         for j, v in zip(self.spec.arm_joints, q):
             pb.resetJointState(self.body, j, float(v), physicsClientId=self.client)
 
     def set_fingers(self, opening: float) -> None:
-        """Place both fingers ``opening`` from the centre (no dynamics)."""
+        """Place both fingers ``opening`` from the centre, at rest (no dynamics)."""
         for j in self.spec.finger_joints:
             pb.resetJointState(self.body, j, float(opening), physicsClientId=self.client)
 

@@ -23,7 +23,7 @@ from ..base import Consumer, Output
 from ..laser.transforms import array, homogeneous, matrix_pose, rotation
 from .arm import min_jerk
 from .panda import SPEC, Panda
-from .sim import configure, connect, disconnect
+from .sim import connect, disconnect
 
 ROBOT = "teach_arm"
 
@@ -114,12 +114,14 @@ class TeachArm(Consumer):
         disconnect(getattr(self, "_client", None))
 
     def _reset(self, stamp_ns: int) -> None:
-        """A fresh world for the trial: the table and the arm at home, gripper open."""
+        """The trial starts with the arm at home, at rest, gripper open; the world (the table and the arm) is
+        built once, for the first trial."""
         if self._client is None:
             self._client = connect(self.params.time_step_s)
-        configure(self._client, self.params.time_step_s)
-        build_table(self._client, (0.0, 0.0), self.params.table_size)
-        self._arm = Panda(self._client, self.params.base)
+            build_table(self._client, (0.0, 0.0), self.params.table_size)
+            self._arm = Panda(self._client, self.params.base)
+        self._arm.set_arm(SPEC.home)
+        self._arm.set_fingers(SPEC.finger_travel)
         self._arm.hold(SPEC.home)
         self._arm.hold_fingers(SPEC.finger_travel, self.params.grip_force_n)
         self._now_ns, self._steps, self._path, self._pending = stamp_ns, 0, None, None
