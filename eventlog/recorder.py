@@ -177,6 +177,9 @@ class Recorder:
                     return
         except OSError as e:
             self._give_up([], f"cannot write {self.output}: {e.strerror or e}", write_failed=True)
+        except Exception as e:  # a bug must not end the thread silently: stop, count, and say why
+            self._give_up([], f"the recorder failed ({type(e).__name__}: {e}); recording stopped",
+                          write_failed=True)
 
     def _give_up(self, unwritten: list[_Sample], reason: str, *, write_failed: bool = False) -> None:
         """Stop taking samples (counting those not written as dropped) and end the file now."""
@@ -208,8 +211,9 @@ class Recorder:
                 "write_latency_ms": msgspec.json.encode(self.write_latency.summary_ms()).decode(),
                 "peak_queued_bytes": str(self.peak_queued_bytes), "queue_bytes": str(self._queue_bytes),
                 "max_payload": str(self._max_payload)})
-            self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode()
-                                                       for t, s in sorted(self.stats.items())})
+            with self._lock:
+                stats = sorted(self.stats.items())
+            self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode() for t, s in stats})
             self._writer.close()
         except OSError as e:
             self.error = self.error or f"cannot finish {self.output}: {e.strerror or e}"
@@ -223,6 +227,9 @@ class Recorder:
 
     def _write(self, sample: _Sample) -> None:
         stats = self._stats(sample.key)
+        if sample.key == topics.INVALID:
+            self._write_invalid(sample, stats, f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
+            return
         if sample.encoding != "json" or lookup(sample.schema) is None:
             reason = f"unknown schema {sample.schema!r}" if sample.encoding == "json" else \
                 f"unsupported encoding {sample.encoding!r}"

@@ -176,3 +176,19 @@ def test_payloads_over_the_size_limit_are_refused_and_counted(bus, tmp_path: Pat
     assert (stats.messages, stats.oversized, stats.dropped) == (1, 1, 0)
     recording = msgspec.json.decode(_metadata(tmp_path / "log.mcap")[RECORDING_METADATA][topics.KINECT_DEPTH])
     assert recording["oversized"] == 1
+
+
+def test_a_publisher_on_the_invalid_channel_is_kept_as_invalid_and_recording_goes_on(bus, tmp_path: Path) -> None:
+    def publish(publisher: EventPublisher) -> int:
+        publisher.publish(topics.INVALID, laser(0, START_NS))
+        publisher.publish_bytes(topics.LASER_SAMPLE, b"not json", LaserSample.__schema__)
+        for seq in range(5):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq))
+        return 7
+
+    stats = _record(bus, tmp_path / "log.mcap", publish)
+    assert stats[topics.LASER_SAMPLE].messages == 5 and stats[topics.LASER_SAMPLE].invalid == 1
+    with LogReader(tmp_path / "log.mcap") as reader:
+        invalid = [e for _, e in reader.events([topics.INVALID])]
+    assert [e.topic for e in invalid] == [topics.INVALID, topics.LASER_SAMPLE]
+    assert "recorder's own channel" in invalid[0].error and invalid[0].payload == encode(laser(0, START_NS))
