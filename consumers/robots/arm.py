@@ -13,14 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 import pybullet as pb
-from scipy.spatial.transform import Rotation
 
-from ..laser.transforms import homogeneous
+from ..laser.transforms import homogeneous, matrix_quaternion, rotation_vector
 
 HAND_IN_G = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 """The hand axes in Sigma_G: hand x = -y_G, hand y = x_G, hand z = z_G."""
 IK_RESTARTS = 6
 """Seeded random start poses IK falls back on (the same ones every time: IK stays deterministic)."""
+WARM_ITERATIONS = 10
+"""Damped least-squares steps from a known nearby solution before pybullet's IK is asked for a start."""
 FINGER_FRICTION = 1.0
 """Rubber-like finger pads."""
 PAD_SPINNING_FRICTION = 0.05
@@ -142,19 +143,26 @@ class Arm:
 
         pybullet's IK (null space towards ``seed``) gives a start, damped least squares on the tool
         Jacobian refines it; when that does not converge, the same is tried from the home pose, from
-        the home pose turned towards the target, then from a fixed set of seeded random poses (unless
-        ``restarts`` is False: small steps from a known solution, as in teleoperation).
+        the home pose turned towards the target, then from a fixed set of seeded random poses. With
+        ``restarts`` False the seed is a known solution near the target (small steps, as in
+        teleoperation): damped least squares starts from the seed itself, and only when that does not
+        converge within WARM_ITERATIONS steps is pybullet's IK asked, without the restarts.
         The best solution is returned with its position and orientation errors.
         """
+        seed = np.array(seed, dtype=float)
         best: IkSolution | None = None
-        starts = [np.asarray(seed, dtype=float)]
+        if not restarts:
+            best = self._refine(target, seed, WARM_ITERATIONS)
+            if _converged(best):
+                return best
+        starts = [seed]
         if restarts:
             starts += [np.array(self.spec.home), self._facing(target), *self._restarts]
         for start in starts:
             solution = self._refine(target, self._pybullet_ik(target, start), iterations)
             if best is None or _cost(solution) < _cost(best):
                 best = solution
-            if best.position_error < 1e-3 and best.orientation_error < 1e-2:
+            if _converged(best):
                 break
         return best
 
@@ -172,37 +180,35 @@ class Arm:
         self.set_arm(seed)
         q = pb.calculateInverseKinematics(
             self.body, self.spec.hand_link, (target[:3, 3] - self.spec.tool_offset * rot[:, 2]).tolist(),
-            Rotation.from_matrix(rot).as_quat().tolist(), lowerLimits=self.lower.tolist() + [0.0, 0.0],
+            matrix_quaternion(rot), lowerLimits=self.lower.tolist() + [0.0, 0.0],
             upperLimits=self.upper.tolist() + travel, jointRanges=(self.upper - self.lower).tolist() + travel,
             restPoses=seed.tolist() + travel, maxNumIterations=100, residualThreshold=1e-6,
             physicsClientId=self.client)
         return np.clip(np.array(q[:len(self.spec.arm_joints)]), self.lower, self.upper)
 
     def _refine(self, target: np.ndarray, q: np.ndarray, iterations: int, damping: float = 1e-3) -> IkSolution:
-        """Damped least squares on the 6 x n tool Jacobian, within the joint limits."""
+        """Damped least squares on the 6 x n tool Jacobian, within the joint limits: the best of ``q`` and the
+        ``iterations`` steps from it (fewer once one is within 1e-5 m and 1e-4 rad)."""
         n = len(self.spec.arm_joints)
-        best = self._solution(q, target)
-        for _ in range(iterations):
-            if best.position_error < 1e-5 and best.orientation_error < 1e-4:
-                break
+        position, rot = target[:3, 3], target[:3, :3]
+        regularised = damping**2 * np.eye(6)
+        best: IkSolution | None = None
+        for step in range(iterations + 1):
             reached = self.fk(q)
-            error = np.concatenate([target[:3, 3] - reached[:3, 3],
-                                    Rotation.from_matrix(target[:3, :3] @ reached[:3, :3].T).as_rotvec()])
+            solution = IkSolution(q, float(np.linalg.norm(reached[:3, 3] - position)),
+                                  orientation_error(reached[:3, :3], rot))
+            if best is None or _cost(solution) < _cost(best):
+                best = solution
+            if step == iterations or (best.position_error < 1e-5 and best.orientation_error < 1e-4):
+                break
+            error = np.concatenate([position - reached[:3, 3], rotation_vector(rot @ reached[:3, :3].T)])
             positions = [s[0] for s in pb.getJointStates(self.body, self.joints, physicsClientId=self.client)]
             zeros = [0.0] * len(positions)
             linear, angular = pb.calculateJacobian(self.body, self.spec.hand_link, [0.0, 0.0, self.spec.tool_offset],
                                                    positions, zeros, zeros, physicsClientId=self.client)
             jac = np.vstack([np.array(linear)[:, :n], np.array(angular)[:, :n]])
-            q = np.clip(q + jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), error), self.lower, self.upper)
-            solution = self._solution(q, target)
-            if _cost(solution) < _cost(best):
-                best = solution
+            q = np.clip(q + jac.T @ np.linalg.solve(jac @ jac.T + regularised, error), self.lower, self.upper)
         return best
-
-    def _solution(self, q: np.ndarray, target: np.ndarray) -> IkSolution:
-        reached = self.fk(q)
-        return IkSolution(q.copy(), float(np.linalg.norm(reached[:3, 3] - target[:3, 3])),
-                          orientation_error(reached[:3, :3], target[:3, :3]))
 
     def base_origin(self) -> np.ndarray:
         """The origin of the arm's first joint frame in the world (Sigma_R for the mobile arm)."""
@@ -220,6 +226,11 @@ def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
     """The angle (rad) of the rotation between two rotation matrices."""
     cos = 0.5 * (np.trace(a.T @ b) - 1.0)
     return float(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def _converged(solution: IkSolution) -> bool:
+    """Close enough that no other start is tried."""
+    return solution.position_error < 1e-3 and solution.orientation_error < 1e-2
 
 
 def _cost(solution: IkSolution) -> float:
