@@ -97,6 +97,18 @@ class Arm:
         for j in self.spec.finger_joints:
             pb.resetJointState(self.body, j, float(opening), physicsClientId=self.client)
 
+    def set_state(self, positions: Sequence[float], velocities: Sequence[float]) -> None:
+        """Place the arm and finger joints (``joints`` order) at ``positions``, moving at ``velocities``."""
+        for j, p, v in zip(self.joints, positions, velocities):
+            pb.resetJointState(self.body, j, float(p), float(v), physicsClientId=self.client)
+
+    def inverse_dynamics(self, positions: Sequence[float], velocities: Sequence[float],
+                         accelerations: Sequence[float]) -> list[float]:
+        """Joint torques and finger forces (``joints`` order) that give the arm these accelerations at these
+        positions and velocities, gravity included (a fixed base)."""
+        return list(pb.calculateInverseDynamics(self.body, list(positions), list(velocities), list(accelerations),
+                                                physicsClientId=self.client))
+
     def hold(self, q: Sequence[float]) -> None:
         """Position-control the arm joints towards ``q`` at their force limits."""
         pb.setJointMotorControlArray(self.body, self.spec.arm_joints, pb.POSITION_CONTROL, targetPositions=list(q),
@@ -218,8 +230,18 @@ class Arm:
 
 def min_jerk(tau: float) -> float:
     """Progress 0..1 of a minimum-jerk motion at normalised time ``tau`` (Flash & Hogan 1985)."""
-    tau = min(1.0, max(0.0, tau))
-    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    return min_jerk_rates(tau)[0]
+
+
+def min_jerk_rates(tau: float) -> tuple[float, float, float]:
+    """Progress of a minimum-jerk motion at normalised time ``tau`` (0 before the start, 1 after the end) and
+    its first and second derivatives with respect to ``tau``."""
+    if tau >= 1.0:
+        return 1.0, 0.0, 0.0
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    t2 = tau * tau
+    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30.0 * t2 * (1.0 - tau) ** 2, 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2)
 
 
 def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
