@@ -89,18 +89,18 @@ class Arm:
 
     def set_arm(self, q: Sequence[float]) -> None:
         """Place the arm joints at ``q``, at rest (no dynamics)."""
-        for j, v in zip(self.spec.arm_joints, q):
-            pb.resetJointState(self.body, j, float(v), physicsClientId=self.client)
+        pb.resetJointStatesMultiDof(self.body, self.spec.arm_joints, targetValues=[[float(v)] for v in q],
+                                    physicsClientId=self.client)
 
     def set_fingers(self, opening: float) -> None:
         """Place both fingers ``opening`` from the centre, at rest (no dynamics)."""
-        for j in self.spec.finger_joints:
-            pb.resetJointState(self.body, j, float(opening), physicsClientId=self.client)
+        pb.resetJointStatesMultiDof(self.body, self.spec.finger_joints, targetValues=[[float(opening)]] * 2,
+                                    physicsClientId=self.client)
 
     def set_state(self, positions: Sequence[float], velocities: Sequence[float]) -> None:
         """Place the arm and finger joints (``joints`` order) at ``positions``, moving at ``velocities``."""
-        for j, p, v in zip(self.joints, positions, velocities):
-            pb.resetJointState(self.body, j, float(p), float(v), physicsClientId=self.client)
+        pb.resetJointStatesMultiDof(self.body, self.joints, targetValues=[[float(p)] for p in positions],
+                                    targetVelocities=[[float(v)] for v in velocities], physicsClientId=self.client)
 
     def inverse_dynamics(self, positions: Sequence[float], velocities: Sequence[float],
                          accelerations: Sequence[float]) -> list[float]:
