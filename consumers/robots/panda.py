@@ -20,9 +20,11 @@ SPEC = ArmSpec(
 
 
 class Panda(Arm):
-    """A fixed-base Panda in one client, its base at ``position``, ``orientation``."""
+    """A fixed-base Panda in one client, its base at ``position``, ``orientation``. Its collision shapes
+    only: the simulation draws nothing, and the URDF's visual meshes (9 MB of OBJ) take most of its load time."""
 
     def __init__(self, client: int, position: Sequence[float] = (0.0, 0.0, 0.0),
                  orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)):
-        body = pb.loadURDF(URDF, list(position), list(orientation), useFixedBase=True, physicsClientId=client)
+        body = pb.loadURDF(URDF, list(position), list(orientation), useFixedBase=True,
+                           flags=pb.URDF_IGNORE_VISUAL_SHAPES, physicsClientId=client)
         super().__init__(client, body, SPEC)
