@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import atexit
 import struct
 import subprocess
 import sys
@@ -20,14 +21,31 @@ from schemas import Header, LaserSample, RawImage
 
 ROOT = Path(__file__).resolve().parent.parent
 STOP_TIMEOUT_S = 20.0
+_children: list[subprocess.Popen[str]] = []
+"""Every process started here; those a failed test left running are killed when the test process ends."""
+
+
+@atexit.register
+def _kill_leftovers() -> None:
+    for process in _children:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+def tracked(process: subprocess.Popen[str]) -> subprocess.Popen[str]:
+    """``process``, killed when the test process ends if a failed test left it running."""
+    _children.append(process)
+    return process
 
 
 def start_recorder(output: Path, *extra: str, preexec_fn: Callable[[], None] | None = None
                    ) -> tuple[subprocess.Popen[str], str]:
     """An ``eventlog record`` process on a free loopback port, returned once it is subscribed."""
     endpoint = free_endpoint()
-    process = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint, *extra),
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
+    process = tracked(subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint, *extra),
+                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                        preexec_fn=preexec_fn))
     line = process.stderr.readline()
     assert line.startswith("recording"), line + process.stderr.read()
     return process, endpoint
@@ -68,10 +86,10 @@ def image_payload(seq: int, data: bytes, period_ns: int = 33_333_333, width: int
 def start_producer(endpoint: str, topic: str, *, sensor: str = "laser", first_seq: int = 0,
                    seconds: float = 30.0) -> subprocess.Popen[str]:
     """A ``python -m eventlog.bench.sensors`` process publishing one sensor on ``topic``, once connected."""
-    process = subprocess.Popen([sys.executable, "-m", "eventlog.bench.sensors", "--connect", endpoint,
-                                "--sensors", sensor, "--topic", topic, "--first-seq", str(first_seq),
-                                "--seconds", str(seconds)], cwd=ROOT, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+    process = tracked(subprocess.Popen([sys.executable, "-m", "eventlog.bench.sensors", "--connect", endpoint,
+                                         "--sensors", sensor, "--topic", topic, "--first-seq", str(first_seq),
+                                         "--seconds", str(seconds)], cwd=ROOT, stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE, text=True))
     lines = [process.stderr.readline() for _ in range(1)]
     while not lines[-1].startswith("publishing") and lines[-1] and len(lines) < 5:  # after pybullet's banner
         lines.append(process.stderr.readline())

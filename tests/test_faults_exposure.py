@@ -22,7 +22,7 @@ from eventlog.bus import DEFAULT_LISTEN
 from eventlog.log_writer import LogWriter
 from schemas import Header, LaserSample, topics
 
-from .faults_support import ROOT, start_producer, start_recorder, stop_recorder
+from .faults_support import ROOT, start_producer, start_recorder, stop_recorder, tracked
 
 PATH_CALLS = {"Path", "PurePath", "open", "join", "joinpath", "with_name", "with_suffix", "with_stem", "mkdir",
               "makedirs", "rename", "replace", "save", "mktemp", "NamedTemporaryFile"}
@@ -43,8 +43,8 @@ def _loopback(address: str) -> bool:
 
 def test_record_listens_on_loopback_by_default(tmp_path: Path) -> None:
     assert DEFAULT_LISTEN.startswith("tcp/127.0.0.1:")
-    process = subprocess.Popen(recorder_command("record", "-o", tmp_path / "default.mcap"), stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+    process = tracked(subprocess.Popen(recorder_command("record", "-o", tmp_path / "default.mcap"),
+                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
     try:
         assert process.stderr.readline().startswith("recording"), process.stderr.read()
         listening, _ = _addresses(process.pid)
@@ -65,10 +65,10 @@ def test_play_run_and_publishers_only_connect(tmp_path: Path) -> None:
     _small_log(log)
     recorder, endpoint = start_recorder(tmp_path / "recorded.mcap")
     clients = [
-        subprocess.Popen(recorder_command("play", log, "--loop", "--connect", endpoint), stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True),
-        subprocess.Popen(recorder_command("run", "--consumers", "laser.drag", "--connect", endpoint), cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
+        tracked(subprocess.Popen(recorder_command("play", log, "--loop", "--connect", endpoint),
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)),
+        tracked(subprocess.Popen(recorder_command("run", "--consumers", "laser.drag", "--connect", endpoint),
+                                 cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)),
         start_producer(endpoint, "eventlog/faults/exposure"),
     ]
     try:

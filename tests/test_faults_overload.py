@@ -27,7 +27,7 @@ from eventlog.info import describe
 from eventlog.log_writer import CHUNK_BYTES
 from schemas import LaserSample, RawImage, topics
 
-from .faults_support import ROOT, image_payload, laser_payload, publisher_to
+from .faults_support import ROOT, image_payload, laser_payload, publisher_to, tracked
 
 QUEUE_BYTES = 32 * 1024 * 1024
 FLOOD = 240
@@ -66,8 +66,8 @@ def _sample_rss(process: psutil.Process, peak: list[int], done: threading.Event)
 def test_flood_fills_the_bounded_queue_and_counts_drops(tmp_path: Path) -> None:
     output = tmp_path / "flood.mcap"
     endpoint = free_endpoint()
-    recorder = subprocess.Popen([sys.executable, "-c", RECORDER, str(output), endpoint, str(QUEUE_BYTES)], cwd=ROOT,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    recorder = tracked(subprocess.Popen([sys.executable, "-c", RECORDER, str(output), endpoint, str(QUEUE_BYTES)],
+                                        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
     assert recorder.stderr.readline() == "recording\n"
     rng = np.random.default_rng(3)
     frames = [image_payload(seq, rng.integers(0, 65535, WIDTH * 400, dtype=np.uint16).tobytes(), width=WIDTH)

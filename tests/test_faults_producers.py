@@ -42,10 +42,10 @@ def test_killed_and_restarted_producers(tmp_path: Path) -> None:
     producers[RESTARTED] = start_producer(endpoint, RESTARTED)
     time.sleep(RUN_AFTER_RESTART_S)
     steady_s = time.monotonic() - steady_from
-    code, out, err = stop_recorder(recorder)
-    for topic in (STEADY, RESUMED, RESTARTED):
+    for topic in (STEADY, RESUMED, RESTARTED):  # first, so that nothing arrives while the recorder stops
         producers[topic].send_signal(signal.SIGTERM)
     sent = {topic: json.loads(producers[topic].communicate(timeout=20)[0]) for topic in (STEADY, RESUMED, RESTARTED)}
+    code, out, err = stop_recorder(recorder)
     assert code == 0, err
 
     info = describe(output)
