@@ -67,8 +67,11 @@ def _checked(consumer: Consumer, outputs: Iterable[Output]) -> list[Output]:
     outputs = list(outputs)
     for topic, event in outputs:
         schema = consumer.outputs.get(topic)
-        if schema is None or type(event) is not schema:
+        if schema is None:
             raise GraphError(f"consumer {consumer.name} wrote {type(event).__name__} on undeclared topic {topic}")
+        if type(event) is not schema:
+            raise GraphError(f"consumer {consumer.name} wrote {type(event).__name__} on {topic}, "
+                             f"declared as {schema.__name__}")
     return outputs
 
 

@@ -31,8 +31,3 @@ def decode(schema: str, data: bytes) -> Event | dict[str, Any]:
     """
     decoder = _decoder(schema)
     return _untyped.decode(data) if decoder is None else decoder.decode(data)
-
-
-def is_known(schema: str) -> bool:
-    """Whether ``schema`` names a registered event type."""
-    return lookup(schema) is not None

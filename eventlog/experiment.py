@@ -35,11 +35,13 @@ class ExperimentRun:
                 yield event
 
 
-def output_directory(path: Path | None, default: str) -> Path:
-    """The experiment's output directory, created when missing."""
+def output_directory(path: Path | None, default: str, *, force: bool = False) -> Path:
+    """The experiment's output directory, created when missing; one holding files needs ``force``."""
     directory = path or Path(default)
     if directory.exists() and not directory.is_dir():
         raise EventlogError(f"{directory}: exists and is not a directory")
+    if directory.is_dir() and any(directory.iterdir()) and not force:
+        raise EventlogError(f"{directory}: already holds files (use --force to write over them)")
     directory.mkdir(parents=True, exist_ok=True)
     return directory
 

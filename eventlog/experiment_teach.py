@@ -60,9 +60,9 @@ def _evaluation(run_: ExperimentRun) -> TeachEvaluation:
 
 
 def _beats_half(summaries: dict[str, Any]) -> bool | None:
-    if "baseline" not in summaries or "var" not in summaries:
-        return None
-    return summaries["var"].mean_error_cm < 0.5 * summaries["baseline"].mean_error_cm
+    """Whether VAR's mean error is under half the baseline's (None when either has no grasp)."""
+    var, base = (summaries[s].mean_error_cm if s in summaries else None for s in ("var", "baseline"))
+    return None if var is None or base is None else var < 0.5 * base
 
 
 def print_tables(evaluation: TeachEvaluation, buttons: int) -> None:
@@ -78,7 +78,8 @@ def print_tables(evaluation: TeachEvaluation, buttons: int) -> None:
         table.add_column(column, justify="left" if not column else "right")
 
     def cell(source: str, attr: str, fmt: str) -> str:
-        return format(getattr(s[source], attr), fmt) if source in s else "-"
+        value = getattr(s[source], attr) if source in s else None
+        return "-" if value is None else format(value, fmt)
 
     table.add_row("mean 3D error (cm)", cell("baseline", "mean_error_cm", ".2f"), cell("var", "mean_error_cm", ".2f"),
                   f"{paper['baseline_cm']:.2f}", f"{paper['var_cm']:.2f}")

@@ -17,6 +17,8 @@ from .consumer_setup import specs_for
 from .errors import EventlogError
 
 SCENARIOS = ("teach", "laser")
+FIELDS = {"teach": ("trials", "buttons", "frames_per_trial"), "laser": ("users",)}
+"""The arguments each scenario takes (the laser scenario runs every object A-L, so no trial count)."""
 
 
 @dataclass(frozen=True)
@@ -30,7 +32,17 @@ class ScenarioArgs:
     users: int = 0
     frames_per_trial: int = 3
 
+    @classmethod
+    def from_options(cls, scenario: str, seed: int, given: dict[str, int | None]) -> ScenarioArgs:
+        """Arguments from command-line options; one that the scenario does not take is refused."""
+        if scenario in FIELDS:
+            wrong = [f"--{k}" for k, v in given.items() if v is not None and k not in FIELDS[scenario]]
+            if wrong:
+                raise EventlogError(f"the {scenario} scenario does not take {', '.join(wrong)}")
+        return cls(scenario, seed, **{k: v for k, v in given.items() if v is not None})
+
     def check(self) -> None:
+        """Refuse arguments out of range with a one-line error."""
         if self.scenario not in SCENARIOS:
             raise EventlogError(f"unknown scenario {self.scenario!r} (known: {', '.join(SCENARIOS)})")
         if self.trials < 1:
@@ -43,7 +55,8 @@ class ScenarioArgs:
             raise EventlogError(f"--users must be >= 0, not {self.users}")
 
     def metadata(self) -> dict[str, object]:
-        return {k: v for k, v in asdict(self).items() if k not in ("scenario", "seed")}
+        """The arguments of this scenario, for the ``session`` metadata."""
+        return {k: v for k, v in asdict(self).items() if k in FIELDS[self.scenario]}
 
 
 def baseline_proposer() -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:

@@ -1,6 +1,6 @@
 """The one definition of every event: msgspec Structs, registered by schema name."""
 
-from ._base import SCHEMAS, Event, Header, json_schema, lookup, schema_name
+from ._base import SCHEMAS, Event, Header, json_schema, lookup
 from .foxglove import CameraCalibration, FrameTransform, PoseInFrame, RawImage
 from .grasp import GraspPoint
 from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
@@ -13,7 +13,7 @@ from .teach import GraspFeatures, LapelScores, TeachEvaluation, TeachSkip, VarMo
 from .truth import ObjectTruth, ShirtTruth
 
 __all__ = [
-    "SCHEMAS", "Event", "Header", "json_schema", "lookup", "schema_name",
+    "SCHEMAS", "Event", "Header", "json_schema", "lookup",
     "CameraCalibration", "FrameTransform", "PoseInFrame", "RawImage",
     "GraspPoint", "IDENTITY", "Pose", "Quaternion", "Time", "Vector3",
     "DragPoints", "LaserEvaluation", "LaserGrasp", "LaserGraspResult", "ObjectSuccess",

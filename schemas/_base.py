@@ -35,11 +35,6 @@ class Event(msgspec.Struct, kw_only=True):
         SCHEMAS[name] = cls
 
 
-def schema_name(event_type: type[Event]) -> str:
-    """The registered schema name of an event type."""
-    return event_type.__schema__
-
-
 def lookup(name: str) -> type[Event] | None:
     """The Struct registered under a schema name, or None when it is unknown."""
     return SCHEMAS.get(name)

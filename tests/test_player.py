@@ -104,4 +104,4 @@ def test_cli_play_with_topics_and_start_skips_the_first_seconds(bus, cli, endpoi
 
 
 def test_cli_play_refuses_a_negative_rate(cli, log: Path) -> None:
-    assert cli("play", log, "--rate", "-1").one_line_error() == "eventlog: --rate must be >= 0"
+    assert cli("play", log, "--rate", "-1").one_line_error() == "eventlog: --rate must be >= 0, not -1"

@@ -10,10 +10,9 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from ..bus import DEFAULT_LISTEN, open_session
 from ..console import err, out
 from ..errors import EventlogError
-from .options import Connect, ConsumersOpt, Listen, SetOpt, app, stop_on_signals
+from .options import Connect, ConsumersOpt, Listen, SetOpt, app, at_least, open_peer, stop_on_signals
 
 
 @app.command()
@@ -31,6 +30,7 @@ def replay(
     from ..progress import event_progress
     from ..replay import check_inputs_agree, output_paths, replay_many
 
+    at_least("--jobs", jobs, 1)
     check_inputs_agree(inputs)
     outputs = output_paths(inputs, output)
     topics, total = set(), 0
@@ -47,21 +47,27 @@ def replay(
 
 @app.command()
 def run(
-    consumers: ConsumersOpt = None,
+    consumers: Annotated[Optional[str], typer.Option("--consumers", help="Comma-separated consumer names "
+                                                      "(default: all).")] = None,
     settings: SetOpt = None,
     listen: Listen = [],
     connect: Connect = [],
     duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
 ) -> None:
     """Run consumers live: subscribe to their inputs on zenoh and publish their outputs back."""
+    from consumers import CONSUMERS
+
     from ..consumer_setup import parse_settings, specs_for
     from ..live import run_live
 
-    specs = specs_for(consumers.split(",") if consumers else None, parse_settings(settings or []))
+    specs = specs_for(consumers.split(",") if consumers else sorted(CONSUMERS), parse_settings(settings or []))
     stop = stop_on_signals()
     if duration is not None:
-        threading.Timer(duration, stop.set).start()
-    session = open_session(listen, connect or ([] if listen else [DEFAULT_LISTEN]))
+        at_least("--duration", duration, 0)
+        timer = threading.Timer(duration, stop.set)
+        timer.daemon = True
+        timer.start()
+    session = open_peer(listen, connect, listens=False)
     err.print(f"running {', '.join(s.cls.name for s in specs)} (Ctrl-C to stop)")
     try:
         counts = run_live(session, specs, stop)
@@ -82,6 +88,8 @@ def diff(
     """Compare two files topic by topic. Exit 0 = same within tolerance, 1 = different, 2 = error."""
     from ..diff import Tolerance, diff_logs, to_json
 
+    at_least("--rtol", rtol, 0)
+    at_least("--atol", atol, 0)
     diffs = diff_logs(a, b, topics=topics, tolerance=Tolerance(rtol=rtol, atol=atol))
     if topics and not diffs:
         raise EventlogError(f"no topic of {a} or {b} matches {', '.join(topics)}")
@@ -127,5 +135,6 @@ def print_diff(report: dict) -> None:
     for t in report["topics"]:
         if not t["same"] and t["fields"]:
             out.print(f"[bold]{t['topic']}[/] largest differences: " + ", ".join(
-                f"{k} abs {v['max_abs']:.3g} rel {v['max_rel']:.3g}" for k, v in list(t["fields"].items())[:8]))
+                f"{k} abs {v['max_abs']:.3g} rel {v['max_rel']:.3g}" for k, v in sorted(
+                    t["fields"].items(), key=lambda kv: (-kv[1]["max_rel"], -kv[1]["max_abs"]))[:8]))
     out.print("same" if report["same"] else "[red]different[/]")

@@ -22,12 +22,13 @@ def experiment_teach(
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     buttons: Annotated[int, typer.Option(help="Shirt buttons closed, 1 or 2.")] = 2,
     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
     """Teaching grasps: record, replay, and print baseline vs VAR beside the paper's tables."""
     from ..experiment import output_directory
     from ..experiment_teach import run as run_teach
 
-    directory = output_directory(output, f"teach-experiment-seed{seed}-b{buttons}")
+    directory = output_directory(output, f"teach-experiment-seed{seed}-b{buttons}", force=force)
     run_teach(trials, seed, buttons, directory)
     out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png")
 
@@ -37,12 +38,13 @@ def experiment_laser(
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
     """Laser one-drag: record, replay, and print per-object grasp success beside the paper's."""
     from ..experiment import output_directory
     from ..experiment_laser import run as run_laser
 
-    directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}")
+    directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}", force=force)
     run_laser(seed, users, directory)
     out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png")
 
@@ -52,8 +54,11 @@ def demo(
     output: Annotated[Path, typer.Option("-o", "--output", help="Output directory.")] = Path("eventlog-demo"),
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 1,
 ) -> None:
-    """A short teach and a short laser experiment end to end: record over zenoh, replay, results, .rrd."""
+    """A short teach and a short laser experiment end to end: record over zenoh, replay, results, .rrd.
+
+    Each run writes its directory afresh (default ./eventlog-demo).
+    """
     from ..demo import run as run_demo
     from ..experiment import output_directory
 
-    run_demo(output_directory(output, str(output)), seed)
+    run_demo(output_directory(output, str(output), force=True), seed)

@@ -10,10 +10,10 @@ from typing import TYPE_CHECKING, Annotated, Optional
 import typer
 from rich.table import Table
 
-from ..bus import DEFAULT_LISTEN, KEY_ROOT, open_session
+from ..bus import KEY_ROOT
 from ..console import err, human_bytes, out
 from ..errors import EventlogError
-from .options import Connect, Listen, app, stop_on_signals
+from .options import Connect, Listen, app, at_least, open_peer, stop_on_signals
 
 if TYPE_CHECKING:
     from ..scenarios import ScenarioArgs
@@ -28,10 +28,10 @@ def record(
     duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
     scenario: Annotated[Optional[str], typer.Option(help="Run simulated producers: teach or laser.")] = None,
-    trials: Annotated[int, typer.Option(help="Scenario trials.")] = 10,
+    trials: Annotated[Optional[int], typer.Option(help="Teach: trials (default 10).")] = None,
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
-    buttons: Annotated[int, typer.Option(help="Teach: shirt buttons closed, 1 or 2.")] = 2,
-    users: Annotated[int, typer.Option(help="Laser: simulated users after the ideal one.")] = 0,
+    buttons: Annotated[Optional[int], typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
+    users: Annotated[Optional[int], typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
 ) -> None:
     """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration.
@@ -46,10 +46,11 @@ def record(
     if scenario is not None:
         from ..scenarios import ScenarioArgs
 
-        record_scenario(ScenarioArgs(scenario, seed, trials, buttons, users), output, realtime)
+        given = {"trials": trials, "buttons": buttons, "users": users}
+        record_scenario(ScenarioArgs.from_options(scenario, seed, given), output, realtime)
         return
     stop = stop_on_signals()
-    session = open_session(listen or ([] if connect else [DEFAULT_LISTEN]), connect)
+    session = open_peer(listen, connect, listens=True)
     recorder = Recorder(session, output, keyexprs or [KEY_ROOT], on_stop=stop.set)
     err.print(f"recording {', '.join(keyexprs or [KEY_ROOT])} into {output} (Ctrl-C to stop)")
     stop.wait(duration)
@@ -103,11 +104,11 @@ def play(
     from ..log_reader import LogReader
     from ..player import play as play_log
 
-    if rate < 0:
-        raise EventlogError("--rate must be >= 0")
+    at_least("--rate", rate, 0)
+    at_least("--start", start, 0)
     LogReader(file).close()
     stop = stop_on_signals()
-    session = open_session(listen or ([] if connect else [DEFAULT_LISTEN]), connect)
+    session = open_peer(listen, connect, listens=False)
     try:
         sent = play_log(file, session, rate=rate, topics=topics, start_s=start, loop=loop, stop=stop)
     finally:

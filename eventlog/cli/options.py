@@ -7,6 +7,10 @@ import threading
 from typing import Annotated, Optional
 
 import typer
+import zenoh
+
+from ..bus import DEFAULT_LISTEN, open_session
+from ..errors import EventlogError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Record, replay, diff and view robot grasping experiments.")
@@ -16,6 +20,20 @@ Connect = Annotated[list[str], typer.Option("--connect", help="zenoh endpoint to
 ConsumersOpt = Annotated[Optional[str], typer.Option("--consumers", help="Comma-separated consumer names "
                                                     "(default: all that the input feeds).")]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="consumer.param=value (repeatable).")]
+
+
+def open_peer(listen: list[str], connect: list[str], *, listens: bool) -> zenoh.Session:
+    """The verb's zenoh peer: where told, else listening (``record``) or connecting (``play``, ``run``)
+    on the default loopback endpoint."""
+    if not listen and not connect:
+        listen, connect = ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
+    return open_session(listen, connect)
+
+
+def at_least(name: str, value: float, minimum: float) -> None:
+    """Refuse an option below its minimum with a one-line error."""
+    if value < minimum:
+        raise EventlogError(f"{name} must be >= {minimum:g}, not {value:g}")
 
 
 def stop_on_signals() -> threading.Event:
