@@ -6,6 +6,8 @@ from __future__ import annotations
 import pytest
 
 from eventlog import goldens
+from eventlog.log_reader import LogReader
+from schemas.teach import TEACH_EVALUATION, VAR_GRASP, VAR_MODEL
 
 GOLDENS = goldens.load()
 MB = 1024 * 1024
@@ -18,6 +20,16 @@ def test_golden_replays_to_its_expected_results(golden: goldens.Golden) -> None:
     assert not changed, f"{golden.name}: results changed on {changed}; see `eventlog golden check {golden.name}`"
     assert identical
     assert any(d.count_a for d in diffs), "the expected results hold no derived event"
+
+
+def test_teach_goldens_gate_the_var_model_and_the_evaluation() -> None:
+    for golden in GOLDENS:
+        if golden.args.scenario == "teach":
+            with LogReader(golden.expected) as reader:
+                counts = {c.topic: 0 for c in reader.contents.channels.values()}
+                for m in reader.messages(raw=True):
+                    counts[m.topic] += 1
+            assert counts[VAR_MODEL] == 1 and counts[VAR_GRASP] > 0 and counts[TEACH_EVALUATION] == 1, golden.name
 
 
 def test_goldens_are_small() -> None:
