@@ -110,6 +110,7 @@ class Recorder:
         """Zenoh receive -> the chunk holding the sample flushed to the file (an upper bound when a chunk
         closes early, by size or span, inside the flush period)."""
         self._unflushed: list[int] = []
+        self._last_flush = time.monotonic()
         self.peak_queued_bytes = 0
         self._writer = LogWriter(self.output, size_limit=file_size_limit())
         self._writer.reserve = metadata_size(RECORDING_METADATA, {}) + metadata_size(RECORDER_METADATA, {}) + RESERVE_SLACK
@@ -146,7 +147,6 @@ class Recorder:
                 self._ready.notify()
 
     def _write_loop(self) -> None:
-        last_flush = time.monotonic()
         try:
             while True:
                 with self._lock:
@@ -159,6 +159,7 @@ class Recorder:
                     try:
                         self._write(sample)
                         self._unflushed.append(sample.received_ns)
+                        self._flush_if_due()  # also inside a long batch
                     except SizeLimitReached as e:
                         self._give_up(batch[i:], f"{self.output}: {e}: recording stopped, the file holds every "
                                                  "message before it")
@@ -170,9 +171,7 @@ class Recorder:
                         self._queued_bytes -= written
                     self._taken += taken
                     self._progress.put(str(self._taken).encode())
-                if time.monotonic() - last_flush >= FLUSH_SECONDS - WAKE_SECONDS:  # no sample waits longer
-                    self._flush()
-                    last_flush = time.monotonic()
+                self._flush_if_due()
                 if done:
                     return
         except OSError as e:
@@ -196,8 +195,15 @@ class Recorder:
         if self._on_stop is not None:
             self._on_stop()
 
+    def _flush_if_due(self) -> None:
+        """Close the chunk every FLUSH_SECONDS - WAKE_SECONDS: with the idle wake-up, no written sample waits longer
+        than FLUSH_SECONDS to reach the file."""
+        if time.monotonic() - self._last_flush >= FLUSH_SECONDS - WAKE_SECONDS:
+            self._flush()
+
     def _flush(self) -> None:
         self._writer.flush()
+        self._last_flush = time.monotonic()
         now = time.time_ns()
         self.write_latency.add([now - received for received in self._unflushed])
         self._unflushed.clear()
