@@ -6,6 +6,9 @@ import pybullet as pb
 import pybullet_data
 
 GRAVITY = 9.81
+SOLVER_RESIDUAL = 1e-4
+"""The constraint solver stops iterating once no constraint's velocity error exceeds this (m/s or rad/s):
+0.1 mm/s is far below anything a grasp can feel; pybullet's default 1e-7 keeps iterating resting contacts."""
 
 
 def connect(time_step: float, solver_iterations: int = 50) -> int:
@@ -20,8 +23,8 @@ def configure(client: int, time_step: float, solver_iterations: int = 50) -> Non
     pb.resetSimulation(physicsClientId=client)
     pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
     pb.setPhysicsEngineParameter(
-        fixedTimeStep=time_step, numSolverIterations=solver_iterations, numSubSteps=0,
-        deterministicOverlappingPairs=1, physicsClientId=client,
+        fixedTimeStep=time_step, numSolverIterations=solver_iterations, solverResidualThreshold=SOLVER_RESIDUAL,
+        numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=client,
     )
     pb.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=client)
 
