@@ -32,8 +32,9 @@ class MobileParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 
     seed: int = 0
     """Seeds the base's self-localisation error; each trial draws from SeedSequence([seed, trial])."""
-    time_step_s: float = 0.004
-    """250 Hz physics: a whole number of steps per JointState sample and per nanosecond stamp."""
+    time_step_s: float = 0.005
+    """200 Hz physics (pybullet's default is 240 Hz): a whole number of steps per JointState sample and per
+    nanosecond stamp."""
     joint_state_hz: float = 50.0
     start: tuple[float, float, float] = (ROBOT_BASE[0], ROBOT_BASE[1], 0.0)
     """Base pose (x, y, yaw) in the world where every trial starts (producers/scenes/laser_layout.py)."""
