@@ -27,7 +27,11 @@ def _decoder(schema: str) -> msgspec.json.Decoder | None:
 def decode(schema: str, data: bytes) -> Event | dict[str, Any]:
     """Decode JSON bytes as the registered Struct of ``schema``, or as plain data when unknown.
 
-    Raises ``msgspec.DecodeError`` (a ``ValueError``) when the bytes do not fit the schema.
+    Raises ``msgspec.DecodeError`` (a ``ValueError``) when the bytes do not fit the schema, also
+    for JSON nested more deeply than msgspec's recursion can follow.
     """
     decoder = _decoder(schema)
-    return _untyped.decode(data) if decoder is None else decoder.decode(data)
+    try:
+        return _untyped.decode(data) if decoder is None else decoder.decode(data)
+    except RecursionError:
+        raise msgspec.DecodeError("JSON nested too deeply to decode") from None

@@ -36,7 +36,7 @@ def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: thread
                 continue
             try:
                 event = decode(schema, payload)
-            except (msgspec.DecodeError, RecursionError):  # msgspec recurses: deep JSON overflows it
+            except msgspec.DecodeError:
                 counts["undecodable"] += 1
                 continue
             if not isinstance(event, Event):

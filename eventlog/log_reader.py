@@ -26,7 +26,7 @@ from .errors import EventlogError
 
 MAGIC = b"\x89MCAP0\r\n"
 CUT_SHORT = "the file is cut short (its writer did not finish it)"
-_DECODE_ERRORS = (ValueError, TypeError, RecursionError)
+_DECODE_ERRORS = (ValueError, TypeError)
 """What decoding a message can raise; msgspec recurses into nesting, so deep JSON overflows it."""
 _READ_ERRORS = Exception
 """A damaged file can make the mcap library fail in many ways (struct, zstd, lz4, key errors...)."""

@@ -243,7 +243,7 @@ class Recorder:
             return
         try:
             header = decode(sample.schema, sample.payload).header
-        except (msgspec.DecodeError, RecursionError) as e:  # msgspec recurses into nesting: deep JSON overflows it
+        except msgspec.DecodeError as e:
             self._write_invalid(sample, stats, str(e))
             return
         if not (0 <= header.stamp_ns < 2**64 and header.seq >= 0):

@@ -79,13 +79,11 @@ def _tools(original: Path, work: Path) -> dict[str, Callable[[Path], object]]:
     }
 
 
-def _check_all(damaged: Path, original: Path, work: Path, *, leave_out: tuple[str, ...] = ()) -> dict[str, str]:
+def _check_all(damaged: Path, original: Path, work: Path) -> dict[str, str]:
     """Run every tool on ``damaged``: "ok" or the one-line error; fail on anything else or a hang."""
     outcomes = {}
     with ThreadPoolExecutor(1) as pool:
         for name, tool in _tools(original, work).items():
-            if name in leave_out:
-                continue
             future = pool.submit(tool, damaged)
             try:
                 future.result(timeout=CALL_LIMIT_S)
@@ -156,8 +154,7 @@ def test_files_that_are_not_recordings(content: bytes, recording: Path, tmp_path
 def test_json_nested_deeper_than_a_decoder_goes(topic: str, recording: Path, tmp_path: Path) -> None:
     hostile = tmp_path / "deep.mcap"
     _laser_recording(hostile, deep_on=topic)
-    # view is left out: eventlog/view/convert.py catches only ValueError around decode (reported to its owner)
-    outcomes = _check_all(hostile, recording, tmp_path, leave_out=("view",))
+    outcomes = _check_all(hostile, recording, tmp_path)
     assert outcomes["info"] == outcomes["recover"] == "ok"
 
 
