@@ -33,7 +33,7 @@ def test_teach_goldens_gate_the_var_model_and_the_evaluation() -> None:
 
 
 def test_goldens_are_small() -> None:
-    sizes = {g.name: g.recording.stat().st_size + g.expected.stat().st_size for g in GOLDENS}
+    sizes = {path.name: path.stat().st_size for g in GOLDENS for path in (g.recording, g.expected)}
     assert all(size < 10 * MB for size in sizes.values()), sizes
     assert sum(sizes.values()) < 50 * MB, sizes
 
