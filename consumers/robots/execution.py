@@ -3,6 +3,11 @@
 The world (table, wooden base, object) is rebuilt from the trial's ObjectTruth: only this
 simulation of the physical world reads truth; the plan it executes came from the laser grasp alone.
 Every command and a JointState sample stream are recorded on the simulated clock.
+
+The dynamics are stepped while they matter: while the object settles, and from the moment the arm
+touches the object, or the gripper closes, on. Before that the arm moves in free space and follows
+its joint path as an ideal position-controlled arm does (positions and velocities from the path,
+torques from its inverse dynamics), the world's contacts still found every step for the emergency stop.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from producers.scenes.objects import build_floor, build_object, build_support, b
 from schemas import ObjectTruth
 
 from ..laser.transforms import array, homogeneous
-from .arm import min_jerk
+from .arm import min_jerk_rates
 from .manipulator import FINGER_LINKS, SPEC, MobileManipulator, robot_frame
 from .planning import MobileParams, Plan
 from .sim import configure
@@ -96,6 +101,12 @@ class WorldRun:
         self.arm.hold_fingers(SPEC.finger_travel, params.grip_force_n)
         self.rng = rng
         self.steps = 0
+        self.kinematic = False
+        """Whether the arm follows its path exactly (free space) instead of the dynamics being stepped."""
+        self.target = np.array(SPEC.home)
+        self.rates = (np.zeros(len(SPEC.arm_joints)), np.zeros(len(SPEC.arm_joints)))
+        """The arm's joint target and, on a kinematic path, its joint velocities and accelerations."""
+        self.fingers = [SPEC.finger_travel] * 2
         self.every = max(1, round(1.0 / (params.joint_state_hz * params.time_step_s)))
         self.base_velocity = (0.0, 0.0, 0.0)
         self.outcome = Outcome()
@@ -108,12 +119,14 @@ class WorldRun:
         """Run the plan to the end or to the first failure."""
         self._idle(SETTLE_S)
         start_z = self._object_z()
+        self._free()
         self._drive(plan)
         grasp = plan.grasp_in_robot
         pregrasp = homogeneous(grasp[:3, :3], grasp[:3, 3] - self.params.pregrasp_m * grasp[:3, 2])
         self.outcome.stage = "approach"
         self._command("open_gripper", None, "", 2.0 * plan.opening)
         self.arm.hold_fingers(plan.opening, self.params.grip_force_n)
+        self.fingers = [plan.opening] * 2
         self._command("move_to", pregrasp, ROBOT_FRAME, 0.0)
         if not self._track([plan.pregrasp], self._joint_time(np.array(SPEC.home), plan.pregrasp), estop=True):
             return self._finish()
@@ -121,6 +134,7 @@ class WorldRun:
         if not self._track(plan.approach, self.params.pregrasp_m / self.params.approach_speed_mps, estop=True):
             return self._finish()
         self.outcome.stage = "grasp"
+        self.kinematic = False
         self._command("close_gripper", None, "", self.params.load_threshold_n)
         if not self._close():
             return self._finish()
@@ -175,11 +189,14 @@ class WorldRun:
         """Follow joint waypoints with a minimum-jerk profile over ``duration``; False on an emergency stop."""
         path = np.vstack([self.arm.arm_q(), *waypoints])
         steps = max(1, round(duration / self.params.time_step_s))
+        seconds, legs = steps * self.params.time_step_s, len(path) - 1
         for k in range(1, steps + 1):
-            tau = k / steps
-            s = min_jerk(tau) * (len(path) - 1)
-            i = min(int(s), len(path) - 2)
-            self.arm.hold(path[i] + (s - i) * (path[i + 1] - path[i]))
+            progress, rate, acceleration = min_jerk_rates(k / steps)
+            s = progress * legs
+            i = min(int(s), legs - 1)
+            leg = path[i + 1] - path[i]
+            self.target = path[i] + (s - i) * leg
+            self.rates = (leg * (rate * legs / seconds), leg * (acceleration * legs / seconds**2))
             self._step()
             if estop and self._touching_static():
                 self.outcome.reason = "emergency stop: the hand touched the table or the object's base"
@@ -211,11 +228,33 @@ class WorldRun:
         for _ in range(round(seconds / self.params.time_step_s)):
             self._step()
 
+    def _free(self) -> None:
+        """The arm follows its path exactly from where the dynamics left it, at rest, until it touches the object."""
+        position = self.arm.joint_states()[0]
+        n = len(SPEC.arm_joints)
+        self.target, self.fingers = np.array(position[:n]), position[n:]
+        self.rates = (np.zeros(n), np.zeros(n))
+        self.kinematic = True
+
     def _step(self) -> None:
-        pb.stepSimulation(physicsClientId=self.client)
+        """One time step towards the arm's target: the dynamics, or (kinematic) the arm set on its path and the
+        world's contacts found; a kinematic arm that touches the object hands over to the dynamics."""
+        if self.kinematic:
+            velocity, acceleration = self.rates
+            self.arm.set_state([*self.target, *self.fingers], [*velocity, 0.0, 0.0])
+            pb.performCollisionDetection(physicsClientId=self.client)
+            self.kinematic = not pb.getContactPoints(self.arm.body, self.object, physicsClientId=self.client)
+        if not self.kinematic:
+            self.arm.hold(self.target)
+            pb.stepSimulation(physicsClientId=self.client)
         self.steps += 1
         if self.steps % self.every == 0:
-            position, velocity, effort = self.arm.joint_states()
+            if self.kinematic:
+                position = [*self.target.tolist(), *self.fingers]
+                velocity = [*velocity.tolist(), 0.0, 0.0]
+                effort = self.arm.inverse_dynamics(position, velocity, [*acceleration.tolist(), 0.0, 0.0])
+            else:
+                position, velocity, effort = self.arm.joint_states()
             self.outcome.samples.append(Sample(self.t_ns, [*self.base, *position],
                                                [*self.base_velocity, *velocity], [0.0, 0.0, 0.0, *effort]))
 
