@@ -32,6 +32,8 @@ class FlowControl:
 
     def __init__(self, session: zenoh.Session, window: int = WINDOW):
         self.window = window
+        self.recorder_stopped = threading.Event()
+        """Set when the recorder ended on its own (e.g. at the file-size limit): nothing more is taken."""
         self._taken = 0
         self._changed = threading.Condition()
         self._subscriber = session.declare_subscriber(PROGRESS_KEY, self._on_progress)
@@ -42,10 +44,17 @@ class FlowControl:
             self._changed.notify_all()
 
     def wait(self, published: int, timeout_s: float = 60.0) -> None:
-        """Return once the recorder has taken all but ``window`` of ``published`` events."""
+        """Return once the recorder has taken all but ``window`` of ``published`` events, or has stopped."""
         with self._changed:
-            if not self._changed.wait_for(lambda: self._taken >= published - self.window, timeout=timeout_s):
+            if not self._changed.wait_for(lambda: self._taken >= published - self.window
+                                          or self.recorder_stopped.is_set(), timeout=timeout_s):
                 raise EventlogError(f"the recorder took no event for {timeout_s:.0f} s")
+
+    def stop(self) -> None:
+        """The recorder has ended on its own: release whoever waits."""
+        with self._changed:
+            self.recorder_stopped.set()
+            self._changed.notify_all()
 
     def close(self) -> None:
         self._subscriber.undeclare()
@@ -75,6 +84,8 @@ def publish(events: Iterable[tuple[str, Event]], publisher: EventPublisher, flow
     first_ns = None
     try:
         for topic, event in events:
+            if flow.recorder_stopped.is_set():
+                break
             stamp = event.header.stamp_ns
             first_ns = stamp if first_ns is None else first_ns
             if realtime:
@@ -113,8 +124,8 @@ def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenari
     report = SessionReport()
     started = time.monotonic()
     try:
-        recorder = Recorder(recorder_session, output, scenario=scenario, seed=seed, extra=extra)
         flow = FlowControl(producer_session)
+        recorder = Recorder(recorder_session, output, scenario=scenario, seed=seed, extra=extra, on_stop=flow.stop)
         publisher = EventPublisher(producer_session)
         try:
             _wait_until_connected(producer_session)

@@ -96,3 +96,20 @@ def test_a_failed_write_cuts_the_file_back_to_its_last_flush(tmp_path: Path) -> 
         assert [m.sequence for m in reader.messages(raw=True)] == list(range(int(flushed)))
     result = run_cli("recover", output, "-o", tmp_path / "recovered.mcap")
     assert result.returncode == 0 and f"recovered {flushed} messages" in result.stdout
+
+
+def test_a_scenario_run_stops_at_the_file_size_limit_without_waiting(tmp_path: Path) -> None:
+    output = tmp_path / "scenario.mcap"
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "eventlog", "record", "--scenario", "teach", "--trials", "50",
+                           "--seed", "3", "-o", str(output)], capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limit_file_size)
+    elapsed = time.monotonic() - started
+    assert done.returncode == 2, done.stderr
+    announce, *rest = done.stderr.strip().splitlines()
+    assert announce.startswith("recording scenario teach") and one_line("\n".join(rest))
+    assert "file size limit (2000000 bytes) is reached" in rest[0]
+    assert output.stat().st_size <= LIMIT
+    with LogReader(output) as reader:
+        assert reader.indexed and not reader.contents.cut
+    assert elapsed < 60, f"the producers kept waiting for {elapsed:.0f} s after the recorder stopped"
