@@ -196,11 +196,12 @@ def _paths(arm: MobileManipulator, target: np.ndarray, params: MobileParams) -> 
 
 def _line(arm: MobileManipulator, start: np.ndarray, offset: np.ndarray, seed: np.ndarray, steps: int,
           tol: tuple[float, float]) -> tuple[np.ndarray, ...] | IkSolution:
-    """Joint waypoints moving Sigma_G by ``offset`` in a straight line, keeping its orientation."""
+    """Joint waypoints moving Sigma_G by ``offset`` in a straight line, keeping its orientation; each step's
+    IK starts from the last step's solution (``seed`` solves ``start``)."""
     qs = []
     q = seed
     for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
-        solution = arm.ik(homogeneous(start[:3, :3], start[:3, 3] + s * offset), q)
+        solution = arm.ik(homogeneous(start[:3, :3], start[:3, 3] + s * offset), q, restarts=False)
         if not solution.within(*tol) or np.max(np.abs(solution.q - q)) > 0.5:
             return solution
         q = solution.q
