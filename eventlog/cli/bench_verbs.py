@@ -6,8 +6,9 @@ from typing import Annotated
 
 import typer
 
-from ..errors import EventlogError
-from .options import app
+from .options import app, at_least
+
+Runs = Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")]
 
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks; each prints JSON with the machine and versions.")
 app.add_typer(bench_app, name="bench")
@@ -24,29 +25,28 @@ def bench_record(
     from ..bench import print_report
     from ..bench.record import run
 
-    if min(small, frames, repeat) < 1:
-        raise EventlogError("--small, --frames and --repeat must be >= 1")
+    for name, value in (("--small", small), ("--frames", frames), ("--repeat", repeat)):
+        at_least(name, value, 1)
     print_report("record", run(small, frames, seed, repeat))
 
+
 @bench_app.command("replay")
-def bench_replay(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 3) -> None:
+def bench_replay(runs: Runs = 3) -> None:
     """Replay speed of a teach and a laser recording through all consumers, and typed vs bare reading."""
     from ..bench import print_report
     from ..bench.replay import run
 
-    if runs < 1:
-        raise EventlogError("--runs must be >= 1")
+    at_least("--runs", runs, 1)
     print_report("replay", run(runs))
 
 
 @bench_app.command("view")
-def bench_view(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 3) -> None:
+def bench_view(runs: Runs = 3) -> None:
     """Seconds to convert a teach recording into a rerun .rrd, beside its replay time."""
     from ..bench import print_report
     from ..bench.view import run
 
-    if runs < 1:
-        raise EventlogError("--runs must be >= 1")
+    at_least("--runs", runs, 1)
     print_report("view", run(runs))
 
 
@@ -56,19 +56,17 @@ def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorde
     from ..bench import print_report
     from ..bench.produce import run
 
-    if trials < 1:
-        raise EventlogError("--trials must be >= 1")
+    at_least("--trials", trials, 1)
     print_report("produce", run(trials))
 
 
 @bench_app.command("finddd")
-def bench_finddd(runs: Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")] = 5) -> None:
+def bench_finddd(runs: Runs = 5) -> None:
     """FINDDD descriptors: ms per dense 640x480 frame and per collar box."""
     from ..bench import print_report
     from ..bench.finddd import run
 
-    if runs < 1:
-        raise EventlogError("--runs must be >= 1")
+    at_least("--runs", runs, 1)
     print_report("finddd", run(runs))
 
 
@@ -81,6 +79,7 @@ def bench_soak(
     from ..bench import print_report
     from ..bench.soak import run
 
+    at_least("--minutes", minutes, 0)
     print_report("soak", run(minutes, seed))
 
 
