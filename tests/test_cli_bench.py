@@ -23,8 +23,7 @@ def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(c
 
 
 def test_bench_record_refuses_an_empty_workload(cli) -> None:
-    assert cli("bench", "record", "--frames", "0").one_line_error() == (
-        "eventlog: --small, --frames and --repeat must be >= 1")
+    assert cli("bench", "record", "--frames", "0").one_line_error() == "eventlog: --frames must be >= 1, not 0"
 
 
 def test_small_events_are_about_a_hundred_bytes() -> None:

@@ -79,7 +79,6 @@ def bench_soak(
     from ..bench import print_report
     from ..bench.soak import run
 
-    at_least("--minutes", minutes, 0)
     print_report("soak", run(minutes, seed))
 
 
