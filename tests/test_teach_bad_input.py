@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import msgspec
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, 
 from consumers.teach.lapel_model import decode_lapel_model
 from schemas import RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
+from tests.conftest import CliResult
 from tests.test_teach_chain import Events, model, of, run, session, setup_events, trial_events  # noqa: F401
 
 
@@ -110,3 +114,18 @@ def test_trials_of_another_scenario_are_left_alone(model: bytes) -> None:
     events = [(t, msgspec.structs.replace(e, scenario="laser") if isinstance(e, TrialStart) else e)
               for t, e in session(2, seed=13)]
     assert run(graph(model), events) == []
+
+
+TEACH_RECORDING = Path(__file__).resolve().parent.parent / "recordings" / "teach-2b.mcap"
+
+
+@pytest.mark.parametrize("setting, why", [
+    ("teach.var.test_fraction=1", "Expected `float` < 1.0 - at `$.test_fraction`"),
+    ("teach.var.test_fraction=0", "Expected `float` > 0.0 - at `$.test_fraction`"),
+])
+def test_a_parameter_out_of_range_is_refused_in_one_line(cli: Callable[..., CliResult], tmp_path: Path,
+                                                         setting: str, why: str) -> None:
+    result = cli("replay", TEACH_RECORDING, "-o", tmp_path / "out.mcap", "--set", setting)
+    consumer = setting.rpartition(".")[0]
+    assert result.one_line_error() == f"eventlog: consumer {consumer}: bad parameter: {why}"
+    assert not (tmp_path / "out.mcap").exists()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from consumers.teach.var import fit_split, fit_var, minimum_trials, predict_var, split_trials
 
@@ -43,6 +44,15 @@ def test_minimum_trials_leaves_enough_training_rows() -> None:
     assert len(train) >= 16 and test
     shorter, _ = split_trials(list(range(n - 1)), 0.2, 0)
     assert len(shorter) < 16
+
+
+def test_minimum_trials_ends_for_any_fraction_below_one_and_refuses_the_rest() -> None:
+    assert minimum_trials(16, 0.5) == 32
+    n = minimum_trials(16, 1 - 1e-9)
+    assert n - round((1 - 1e-9) * n) >= 16 > (n - 1) - round((1 - 1e-9) * (n - 1))
+    for fraction in (0.0, 1.0, 1.5, -0.2):
+        with pytest.raises(ValueError, match="not between 0 and 1"):
+            minimum_trials(16, fraction)
 
 
 def test_fit_split_predicts_only_the_test_trials() -> None:

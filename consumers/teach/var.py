@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -44,11 +45,23 @@ def split_trials(trials: Sequence[int], test_fraction: float, seed: int | Sequen
 
 
 def minimum_trials(columns: int, test_fraction: float) -> int:
-    """The fewest trials whose split leaves as many training rows as unknowns per output column."""
-    n = columns + 1
-    while n - max(1, int(round(test_fraction * n))) < columns:
-        n += 1
-    return n
+    """The fewest trials whose split leaves as many training rows as unknowns per output column.
+
+    The training rows n - max(1, round(f n)) never fall as n grows (f < 1), so a bisection finds
+    the first n that has enough, also when f is so close to 1 that it is astronomically large."""
+    if not 0.0 < test_fraction < 1.0:
+        raise ValueError(f"test fraction {test_fraction} is not between 0 and 1")
+
+    def enough(n: int) -> bool:
+        return n - max(1, int(round(test_fraction * n))) >= columns
+
+    lo, hi = columns, columns + 1
+    while not enough(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if enough(mid) else (mid, hi)
+    return hi
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,7 +92,8 @@ def fit_split(rows: Mapping[int, np.ndarray], labels: Mapping[int, np.ndarray], 
 class VarParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     seed: int = 0
     """Seed of the random train/test split."""
-    test_fraction: float = 0.2
+    test_fraction: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] = 0.2
+    """Share of the trials held out for testing (0.2: the paper's 80/20 split)."""
     intercept: bool = False
     """Append a constant feature (the paper's Y has none)."""
 
