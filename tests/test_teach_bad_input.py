@@ -122,6 +122,13 @@ TEACH_RECORDING = Path(__file__).resolve().parent.parent / "recordings" / "teach
 @pytest.mark.parametrize("setting, why", [
     ("teach.var.test_fraction=1", "Expected `float` < 1.0 - at `$.test_fraction`"),
     ("teach.var.test_fraction=0", "Expected `float` > 0.0 - at `$.test_fraction`"),
+    ("teach.var.seed=-1", "Expected `int` >= 0 - at `$.seed`"),
+    ("teach.features.radius=-1", "Expected `int` >= 0 - at `$.radius`"),
+    ("teach.features.count=0", "Expected `int` >= 1 - at `$.count`"),
+    ("teach.teleop.cutoff=1", "Expected `float` < 1.0 - at `$.cutoff`"),
+    ("teach.teleop.order=0", "Expected `int` >= 1 - at `$.order`"),
+    ("teach.baseline.theta=4", "Expected `float` <= 3.141592653589793 - at `$.theta`"),
+    ("teach.evaluation.splits=-1", "Expected `int` >= 0 - at `$.splits`"),
 ])
 def test_a_parameter_out_of_range_is_refused_in_one_line(cli: Callable[..., CliResult], tmp_path: Path,
                                                          setting: str, why: str) -> None:
@@ -129,3 +136,11 @@ def test_a_parameter_out_of_range_is_refused_in_one_line(cli: Callable[..., CliR
     consumer = setting.rpartition(".")[0]
     assert result.one_line_error() == f"eventlog: consumer {consumer}: bad parameter: {why}"
     assert not (tmp_path / "out.mcap").exists()
+
+
+def test_an_unstable_teleoperation_filter_is_refused_in_one_line(cli: Callable[..., CliResult],
+                                                                 tmp_path: Path) -> None:
+    result = cli("replay", TEACH_RECORDING, "-o", tmp_path / "out.mcap", "--set", "teach.teleop.order=8",
+                 "--set", "teach.teleop.cutoff=0.001")
+    assert result.one_line_error().startswith("eventlog: consumer teach.teleop: bad parameter: a Butterworth "
+                                              "low-pass of order 8 with cut-off 0.001 is numerically unstable")

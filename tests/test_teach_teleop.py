@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from scipy import signal
 
 from consumers.teach.lowpass import CausalLowPass
@@ -29,3 +30,12 @@ def test_filter_starts_at_rest_and_resets() -> None:
     f.reset()
     assert np.allclose(f.step(np.array([5.0, 5.0])), [5.0, 5.0])
     assert math.isclose(float(f.step(np.array([5.0, 5.0]))[0]), 5.0)
+
+
+@pytest.mark.parametrize("order, cutoff, why", [
+    (0, 0.5, "needs order >= 1"), (1, 0.0, "cut-off between 0 and 1"), (2, 1.0, "cut-off between 0 and 1"),
+    (8, 0.001, "numerically unstable"), (6, 0.9999, "numerically unstable"),
+])
+def test_filter_refuses_designs_it_cannot_run(order: int, cutoff: float, why: str) -> None:
+    with pytest.raises(ValueError, match=why):
+        CausalLowPass(order, cutoff)

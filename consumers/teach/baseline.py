@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -18,10 +20,11 @@ from .skips import TeachConsumer
 
 
 class BaselineParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    grasp_depth_m: float = 0.0
-    """Added to the measured surface depth at the best pixel (the robot's constant grasp depth)."""
-    theta: float = 0.0
-    """The robot's constant gripper yaw about the world vertical, rad."""
+    grasp_depth_m: Annotated[float, msgspec.Meta(ge=-1.0, le=1.0)] = 0.0
+    """Added to the measured surface depth at the best pixel (the robot's constant grasp depth), m,
+    within 1 m either way (the Kinect stands about 1 m above the table)."""
+    theta: Annotated[float, msgspec.Meta(ge=-math.pi, le=math.pi)] = 0.0
+    """The robot's constant gripper yaw about the world vertical, rad, in [-pi, pi]."""
 
 
 class BaselineGrasp(TeachConsumer):

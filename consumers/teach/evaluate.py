@@ -11,6 +11,7 @@ it lies within ``near_cm`` of the true good grasp. Beyond the paper, the VAR mod
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -32,13 +33,14 @@ PREDICTING = ("teach.lapel", "teach.baseline", "teach.features", "teach.teleop",
 
 
 class EvaluationParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    near_cm: float = 3.0
-    """Radius round the true good grasp that counts as the upper centre of the collar."""
-    shirt_min_height_mm: float = 1.0
-    splits: int = 20
-    """Further random splits for the mean and spread (0: none)."""
-    seed: int = 1
-    """Seed of the further splits."""
+    near_cm: Annotated[float, msgspec.Meta(ge=0.0)] = 3.0
+    """Radius round the true good grasp that counts as the upper centre of the collar, cm."""
+    shirt_min_height_mm: Annotated[float, msgspec.Meta(ge=0.0)] = 1.0
+    """Height above the table from which the surface under a grasp counts as the shirt, mm."""
+    splits: Annotated[int, msgspec.Meta(ge=0, le=1000)] = 20
+    """Further random splits for the mean and spread (0: none; at most 1000, each refits the model)."""
+    seed: Annotated[int, msgspec.Meta(ge=0)] = 1
+    """Seed of the further splits (>= 0)."""
 
 
 class TeachEvaluator(TeachConsumer):

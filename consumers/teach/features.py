@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Annotated
 
 import cv2
 import msgspec
@@ -40,10 +41,10 @@ def feature_row(maxima: list[ScoreMaximum], count: int) -> list[float]:
 
 
 class FeatureParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    count: int = 4
-    """Maxima per trial (4 in the paper: 16 features)."""
-    radius: int = 4
-    """Non-maximum suppression radius, px."""
+    count: Annotated[int, msgspec.Meta(ge=1, le=64)] = 4
+    """Maxima per trial (4 in the paper: 16 features), 1 to 64."""
+    radius: Annotated[int, msgspec.Meta(ge=0, le=320)] = 4
+    """Non-maximum suppression radius, px: 0 to 320 (half the Kinect's 640 px width)."""
 
 
 class GraspFeatureExtractor(TeachConsumer):

@@ -11,11 +11,19 @@ class CausalLowPass:
 
     The difference equation runs in transposed direct form II, as ``scipy.signal.lfilter`` does.
     The state starts at the steady state of the first sample (``lfilter_zi`` times it), so a hand
-    held still passes unchanged instead of rising from zero.
+    held still passes unchanged instead of rising from zero. A design whose poles are not inside
+    the unit circle (a high order with a cut-off near 0 or 1, in floating point) is refused.
     """
 
     def __init__(self, order: int, cutoff: float):
+        if not (order >= 1 and 0.0 < cutoff < 1.0):
+            raise ValueError(f"a Butterworth low-pass needs order >= 1 and a cut-off between 0 and 1, "
+                             f"not order {order}, cut-off {cutoff}")
         b, a = signal.butter(order, cutoff)
+        if not np.all(np.abs(np.roots(a)) < 1.0):
+            raise ValueError(f"a Butterworth low-pass of order {order} with cut-off {cutoff} is numerically "
+                             f"unstable (a pole on or outside the unit circle): lower the order or move the "
+                             f"cut-off away from 0 and 1")
         self.b = np.asarray(b, float)
         self.a = np.asarray(a, float)
         self.zi = signal.lfilter_zi(self.b, self.a)

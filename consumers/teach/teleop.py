@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from typing import Literal
+from typing import Annotated, Literal
 
 import msgspec
 import numpy as np
@@ -32,11 +32,12 @@ ROBOT = "teach_arm"
 
 
 class TeleopParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    order: int = 1
-    cutoff: float = 0.5
-    """Butterworth cut-off, normalised to Nyquist (paper Sec. 2.1: first order, 0.5)."""
-    scale: float = 0.5
-    """Hand motion is scaled down by 2 before it reaches the robot (paper Sec. 2.1)."""
+    order: Annotated[int, msgspec.Meta(ge=1, le=8)] = 1
+    """Butterworth order, 1 to 8 (paper Sec. 2.1: first order)."""
+    cutoff: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] = 0.5
+    """Butterworth cut-off, normalised to Nyquist, between 0 and 1 (paper Sec. 2.1: 0.5)."""
+    scale: Annotated[float, msgspec.Meta(ge=0.0, le=10.0)] = 0.5
+    """Hand motion is scaled down by 2 before it reaches the robot (paper Sec. 2.1); 0 to 10."""
 
 
 def yaw_quaternion(theta: float) -> Quaternion:
@@ -62,8 +63,11 @@ class Teleoperation(TeachConsumer):
         super().__init__(params, files)
         self.camera = CameraState()
         self.leap: Rigid | None = None
-        self.position_filter = CausalLowPass(self.params.order, self.params.cutoff)
-        self.direction_filter = CausalLowPass(self.params.order, self.params.cutoff)
+        try:
+            self.position_filter = CausalLowPass(self.params.order, self.params.cutoff)
+            self.direction_filter = CausalLowPass(self.params.order, self.params.cutoff)
+        except ValueError as e:
+            raise ValueError(f"consumer {self.name}: bad parameter: {e}") from None
         self._reset()
 
     def _reset(self) -> None:

@@ -15,6 +15,7 @@ Every other box pixel with depth is a negative; pixels without depth are left ou
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -31,14 +32,18 @@ TRAINING_TOPICS = (topics.TRIAL, *CAMERA_TOPICS, topics.KINECT_DEPTH, topics.TRU
 
 
 class LabelParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    raise_m: float = 0.004
-    surface_percentile: float = 75.0
+    raise_m: Annotated[float, msgspec.Meta(ge=0.0)] = 0.004
+    """Height above the shirt surface from which a box pixel is raised (collar), m."""
+    surface_percentile: Annotated[float, msgspec.Meta(ge=0.0, le=100.0)] = 75.0
+    """Percentile of the box's valid depths taken as the shirt surface."""
     front_m: float = 0.0
-    max_frames: int = 3
+    """Lapel pixels lie below this shirt-frame x (m; 0 is the neck centre)."""
+    max_frames: Annotated[int, msgspec.Meta(ge=1)] = 3
     """Depth frames of a trial fused, as the scorer does."""
-    pixels: int = 1500
+    pixels: Annotated[int, msgspec.Meta(ge=2)] = 1500
     """Training pixels drawn per trial (seeded), half from each class when it has enough."""
-    seed: int = 0
+    seed: Annotated[int, msgspec.Meta(ge=0)] = 0
+    """Seed of the pixel draw."""
 
     def describe(self) -> str:
         return (f"lapel = true collar box pixel at least {self.raise_m * 1000:.1f} mm above the "

@@ -90,8 +90,8 @@ def fit_split(rows: Mapping[int, np.ndarray], labels: Mapping[int, np.ndarray], 
 
 
 class VarParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    seed: int = 0
-    """Seed of the random train/test split."""
+    seed: Annotated[int, msgspec.Meta(ge=0)] = 0
+    """Seed of the random train/test split (>= 0)."""
     test_fraction: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] = 0.2
     """Share of the trials held out for testing (0.2: the paper's 80/20 split)."""
     intercept: bool = False
