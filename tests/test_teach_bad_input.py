@@ -13,6 +13,8 @@ from consumers import ConsumerGraph
 from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation,
                              VarGrasp)
 from consumers.teach.lapel_model import decode_lapel_model
+from eventlog.log_reader import LogReader
+from eventlog.log_writer import LogWriter
 from schemas import RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
 from tests.conftest import CliResult
@@ -144,3 +146,22 @@ def test_an_unstable_teleoperation_filter_is_refused_in_one_line(cli: Callable[.
                  "--set", "teach.teleop.cutoff=0.001")
     assert result.one_line_error().startswith("eventlog: consumer teach.teleop: bad parameter: a Butterworth "
                                               "low-pass of order 8 with cut-off 0.001 is numerically unstable")
+
+
+def test_a_negative_trial_number_is_reported_and_the_replay_goes_on(cli: Callable[..., CliResult],
+                                                                    tmp_path: Path) -> None:
+    rng = np.random.default_rng(40)
+    recording = tmp_path / "negative.mcap"
+    with LogWriter(recording) as writer:
+        for topic, event in setup_events() + trial_events(-3, rng, 10_000_000_000) + trial_events(0, rng, 20_000_000_000):
+            writer.write(topic, event)
+    cli("replay", recording, "-o", tmp_path / "out.mcap").ok()
+    with LogReader(tmp_path / "out.mcap") as reader:
+        derived = list(reader.events())
+    (skip,) = skips(derived, "teach.teleop")
+    assert skip.trial == -3 and skip.topic == topics.TRIAL
+    assert skip.reason == "trial -3, eventlog/trial: the trial number is negative, the teach consumers leave the " \
+                          "trial's events out"
+    assert [e.trial for e in of(derived, BASELINE_GRASP)] == [0]
+    (evaluation,) = of(derived, TEACH_EVALUATION)
+    assert evaluation.skipped["teach.teleop"] == 1 and evaluation.buttons == [2]

@@ -4,18 +4,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import msgspec
 import pytest
 
 from consumers.teach.lapel_model import decode_lapel_model, model_sha256
 from eventlog.errors import EventlogError
 from eventlog.log_writer import LogWriter
 from eventlog.train import train_finddd
+from schemas import ShirtTruth, TrialStart
 from tests.test_teach_chain import session
 
 
-def record(path: Path, trials: int, seed: int, **kwargs: object) -> Path:
+def record(path: Path, trials: int, seed: int, first_trial: int = 0, **kwargs: object) -> Path:
     with LogWriter(path) as writer:
         for topic, event in session(trials, seed, **kwargs):
+            if isinstance(event, (TrialStart, ShirtTruth)):
+                event = msgspec.structs.replace(event, trial=event.trial + first_trial)
             writer.write(topic, event)
     return path
 
@@ -36,3 +40,9 @@ def test_training_skips_trials_without_depth_and_refuses_no_data(tmp_path: Path)
     with pytest.raises(EventlogError, match="no training samples"):
         train_finddd([recording], tmp_path / "m.json")
     assert not (tmp_path / "m.json").exists()
+
+
+def test_negative_trial_numbers_train_like_any_others(tmp_path: Path) -> None:
+    recording = record(tmp_path / "negative.mcap", 2, seed=3, first_trial=-2)
+    report = train_finddd([recording], tmp_path / "m.json", pixels=400)
+    assert report.trials == 2 and report.skipped == [] and report.pixels == 800

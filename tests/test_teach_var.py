@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from consumers.teach.seeding import seeded_rng
 from consumers.teach.var import fit_split, fit_var, minimum_trials, predict_var, split_trials
 
 
@@ -65,3 +66,12 @@ def test_fit_split_predicts_only_the_test_trials() -> None:
     assert set(fit.predictions) == set(fit.test)
     for t in fit.test:
         assert np.allclose(fit.predictions[t], labels[t])
+
+
+def test_seeded_streams_take_any_integer_key() -> None:
+    assert seeded_rng(3, 5).integers(1 << 30, size=4).tolist() == \
+        np.random.default_rng(np.random.SeedSequence([3, 5])).integers(1 << 30, size=4).tolist()
+    assert seeded_rng(0, -1).random() == seeded_rng(0, 2 ** 64 - 1).random() != seeded_rng(0, 1).random()
+    trials = list(range(30))
+    assert split_trials(trials, 0.2, seed=[1, -4]) == split_trials(trials, 0.2, seed=[1, -4])
+    assert split_trials(trials, 0.2, seed=7) == split_trials(trials, 0.2, seed=[7])

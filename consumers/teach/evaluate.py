@@ -70,7 +70,8 @@ class TeachEvaluator(TeachConsumer):
         self.last_stamp = max(self.last_stamp, event.header.stamp_ns)
         if isinstance(event, TrialStart):
             self.start_trial(event)
-            self.buttons[event.trial] = event.buttons
+            if self.trial >= 0:
+                self.buttons[self.trial] = event.buttons
         elif topic in CAMERA_TOPICS:
             error = self.camera.take(event)
             return [self.skip(topic, error, event.header.stamp_ns)] if error else ()

@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import msgspec
 
-from schemas import TrialStart
+from schemas import TrialStart, topics
 from schemas.teach import TeachSkip, skipped_topic
 
 from ..base import Consumer, Output
@@ -36,6 +36,14 @@ class TeachConsumer(Consumer):
         self.trial = event.trial if event.scenario == "teach" else -1
         self.teach_trials += event.scenario == "teach"
         self.trial_stamp_ns = event.header.stamp_ns
+
+    def trial_left_out(self, event: TrialStart) -> list[Output]:
+        """The skip report of a teach trial numbered below 0 (-1 and below mark events outside any
+        teach trial, so the consumers leave that trial's events out); none for other trials."""
+        if event.scenario != "teach" or event.trial >= 0:
+            return []
+        return [self.skip(topics.TRIAL, "the trial number is negative, the teach consumers leave the trial's "
+                                        "events out", event.header.stamp_ns, event.trial)]
 
     def skip(self, topic: str, reason: str, stamp_ns: int, trial: int | None = None) -> Output:
         """A skip report naming the trial and the topic of the input that could not be used."""

@@ -85,6 +85,7 @@ class Teleoperation(TeachConsumer):
         if isinstance(event, TrialStart):
             self.start_trial(event)
             self._reset()
+            return self.trial_left_out(event)
         elif topic in CAMERA_TOPICS:
             error = self.camera.take(event)
             return [self.skip(topic, error, stamp)] if error else ()

@@ -27,6 +27,7 @@ from .camera_state import CAMERA_TOPICS, CameraState
 from .collar import Box, collar_descriptors, fuse_depth
 from .finddd import FindddParams
 from .lapel_model import LapelSample
+from .seeding import seeded_rng
 
 TRAINING_TOPICS = (topics.TRIAL, *CAMERA_TOPICS, topics.KINECT_DEPTH, topics.TRUTH_SHIRT)
 
@@ -93,7 +94,7 @@ def trial_sample(trial: int, frames: list[np.ndarray], intr: Intrinsics, camera:
     front = shirt_x(region, box, intr, camera, truth) < params.front_m
     labels = lapel_labels(region, front, params).ravel()
     descriptors = collar_descriptors(depth, intr, box, finddd).reshape(finddd.dims, -1)
-    rng = np.random.default_rng(np.random.SeedSequence([params.seed, trial]))
+    rng = seeded_rng(params.seed, trial)
     chosen = []
     for cls in (1, 0):
         idx = np.flatnonzero(labels == cls)
@@ -106,12 +107,15 @@ def trial_sample(trial: int, frames: list[np.ndarray], intr: Intrinsics, camera:
 
 def training_samples(events: Iterable[tuple[str, Event]], finddd: FindddParams,
                      params: LabelParams) -> Iterator[LapelSample | str]:
-    """Labelled pixels of every trial of a recording's events, or a one-line reason per trial skipped."""
+    """Labelled pixels of every trial of a recording's events, or a one-line reason per trial skipped.
+    Any trial number will do, negative ones too."""
     camera = CameraState()
-    trial, frames, truth = -1, [], None
+    trial: int | None = None
+    frames: list[np.ndarray] = []
+    truth: ShirtTruth | None = None
 
     def close() -> LapelSample | str | None:
-        if trial < 0:
+        if trial is None:
             return None
         missing = camera.missing()
         if truth is None or not frames or missing:

@@ -14,6 +14,7 @@ from schemas.teach import GRASP_FEATURES, USER_GRASP, VAR_GRASP, VAR_MODEL, Gras
 
 from ..base import Output
 from .camera_state import CAMERA_TOPICS, CameraState
+from .seeding import seeded_rng
 from .skips import TeachConsumer
 
 
@@ -35,10 +36,10 @@ def _design(y: np.ndarray, intercept: bool) -> np.ndarray:
 
 def split_trials(trials: Sequence[int], test_fraction: float, seed: int | Sequence[int]) -> tuple[list[int], list[int]]:
     """A seeded random split of trial numbers into (train, test), each sorted; the test part has
-    round(test_fraction * n) trials, at least one."""
+    round(test_fraction * n) trials, at least one. ``seed`` is one number or (seed, keys...)."""
     ordered = sorted(trials)
     n_test = max(1, int(round(test_fraction * len(ordered))))
-    perm = np.random.default_rng(np.random.SeedSequence(seed)).permutation(len(ordered))
+    perm = seeded_rng(*([seed] if isinstance(seed, int) else seed)).permutation(len(ordered))
     test = sorted(ordered[i] for i in perm[:n_test])
     train = sorted(ordered[i] for i in perm[n_test:])
     return train, test
