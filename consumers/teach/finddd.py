@@ -1,10 +1,11 @@
 """FINDDD: Fast Integral Normal 3D descriptors of a depth image (Ramisa et al., IROS 2013).
 
 Plain functions, arrays in and arrays out. Surface normals come from the smoothed depth; each
-normal votes softly into orientation bins spread over the hemisphere facing the camera; one
-integral image per bin gives every cell sum in four lookups; the descriptor of a pixel is the
-concatenation of the bin sums of a ``grid`` x ``grid`` array of ``cell``-pixel cells centred on it,
-L2-normalised. Everything is vectorised over pixels.
+normal votes softly into orientation bins spread over the hemisphere facing the camera; one box
+filter of running sums per bin gives every cell sum in constant time per pixel (what the paper's
+integral image gives in four lookups); the descriptor of a pixel is the concatenation of the bin sums
+of a ``grid`` x ``grid`` array of ``cell``-pixel cells centred on it, L2-normalised. Everything is
+vectorised over pixels.
 """
 
 from __future__ import annotations
@@ -76,33 +77,35 @@ def smooth_depth(depth: np.ndarray, radius: int) -> tuple[np.ndarray, np.ndarray
 
 def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2, step: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Unit surface normals (H, W, 3) in the camera frame, turned towards the camera, and their
-    validity mask (the pixel and its four difference neighbours have depth)."""
+    validity mask (the pixel and its four difference neighbours have depth). The normals are a view of
+    one (3, H, W) array: ``normals.transpose(2, 0, 1)`` is contiguous."""
     z, valid = smooth_depth(depth, smooth)
     h, w = z.shape
-    us = (np.arange(w, dtype=np.float32) - intr.cx) / intr.fx
-    vs = (np.arange(h, dtype=np.float32) - intr.cy) / intr.fy
-    pts = np.empty((h, w, 3), np.float32)
-    pts[..., 0] = us[None, :] * z
-    pts[..., 1] = vs[:, None] * z
-    pts[..., 2] = z
     s = step
-    du = np.zeros_like(pts)
-    dv = np.zeros_like(pts)
-    du[:, s:-s] = pts[:, 2 * s:] - pts[:, : -2 * s]
-    dv[s:-s] = pts[2 * s:] - pts[: -2 * s]
-    n = np.empty_like(pts)
-    n[..., 0] = dv[..., 1] * du[..., 2] - dv[..., 2] * du[..., 1]
-    n[..., 1] = dv[..., 2] * du[..., 0] - dv[..., 0] * du[..., 2]
-    n[..., 2] = dv[..., 0] * du[..., 1] - dv[..., 1] * du[..., 0]
+    planes = np.zeros((3, h, w), np.float32)
     ok = np.zeros((h, w), bool)
-    ok[s:-s, s:-s] = (valid[s:-s, s:-s] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s]
-                      & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
-    norm = np.sqrt(np.einsum("ijk,ijk->ij", n, n))
-    ok &= norm > 0
-    n /= np.where(ok, norm, 1.0)[..., None]
-    n[n[..., 2] > 0] *= -1.0
-    n[~ok] = 0.0
-    return n, ok
+    if h <= 2 * s or w <= 2 * s:
+        return planes.transpose(1, 2, 0), ok
+    x = z * ((np.arange(w, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
+    y = z * ((np.arange(h, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+    inner = np.s_[s:-s, s:-s]
+    # tangents along u and v by central differences, on the pixels that have both neighbours
+    dux, duy, duz = (p[s:-s, 2 * s:] - p[s:-s, :-2 * s] for p in (x, y, z))
+    dvx, dvy, dvz = (p[2 * s:, s:-s] - p[:-2 * s, s:-s] for p in (x, y, z))
+    nx, ny, nz = planes[0][inner], planes[1][inner], planes[2][inner]
+    np.subtract(dvy * duz, dvz * duy, out=nx)
+    np.subtract(dvz * dux, dvx * duz, out=ny)
+    np.subtract(dvx * duy, dvy * dux, out=nz)
+    ok[inner] = (valid[inner] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s] & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
+    norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+    good = ok[inner]
+    good &= norm > 0
+    scale = np.zeros_like(norm)
+    np.divide(1.0, norm, out=scale, where=good)
+    np.negative(scale, out=scale, where=nz > 0)  # towards the camera
+    for n in (nx, ny, nz):
+        n *= scale
+    return planes.transpose(1, 2, 0), ok
 
 
 def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spacing: float) -> np.ndarray:
@@ -110,7 +113,7 @@ def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spac
     cos(n, c) - cos(spacing) (falling to 0 at that distance), normalised to sum 1 over the
     bins; invalid pixels vote nothing."""
     h, w = valid.shape
-    cos = centres @ np.ascontiguousarray(normals.transpose(2, 0, 1)).reshape(3, h * w)
+    cos = centres @ np.ascontiguousarray(normals.transpose(2, 0, 1)).reshape(3, h * w)  # no copy from surface_normals
     cos -= np.float32(np.cos(spacing))
     np.maximum(cos, 0.0, out=cos)
     total = cos.sum(axis=0)
@@ -120,20 +123,10 @@ def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spac
     return cos.reshape(centres.shape[0], h, w)
 
 
-def integral_image(plane: np.ndarray) -> np.ndarray:
-    """The integral image (H+1, W+1) float64 of one bin's votes: I[y, x] = sum of plane[:y, :x]."""
-    return cv2.integral(np.ascontiguousarray(plane, dtype=np.float32), sdepth=cv2.CV_64F)
-
-
-def cell_sums(integral: np.ndarray, cell: int) -> np.ndarray:
-    """Sums (H-cell+1, W-cell+1) of every cell x cell window, indexed by its top-left pixel:
-    four lookups in the integral image."""
-    c = cell
-    right = cv2.subtract(integral[c:, c:], integral[:-c, c:])
-    left = cv2.subtract(integral[c:, :-c], integral[:-c, :-c])
-    out = np.empty(right.shape, np.float32)
-    cv2.subtract(right, left, dst=out, dtype=cv2.CV_32F)
-    return out
+def cell_sums(plane: np.ndarray, cell: int) -> np.ndarray:
+    """Sums (H, W) of every cell x cell window of one bin's votes, indexed by its top-left pixel (zeros
+    beyond the plane): a box filter of running sums, the same for every window size."""
+    return cv2.boxFilter(plane, -1, (cell, cell), anchor=(0, 0), normalize=False, borderType=cv2.BORDER_CONSTANT)
 
 
 def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
@@ -151,11 +144,12 @@ def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
     half = (grid * cell) // 2
     pad = half + cell
     offsets = [(pad + v0 - half + i * cell, pad + u0 - half + j * cell) for i in range(grid) for j in range(grid)]
+    padded = np.zeros((h + 2 * pad, w + 2 * pad), np.float32)
     sums = []
     energy = None
     for k in range(b):
-        plane = cv2.copyMakeBorder(votes[k], pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
-        s = cell_sums(integral_image(plane), cell)
+        padded[pad:pad + h, pad:pad + w] = votes[k]
+        s = cell_sums(padded, cell)
         sums.append(s)
         energy = s * s if energy is None else cv2.accumulateSquare(s, energy)
     norm2 = np.zeros((rh, rw), np.float32)
