@@ -26,15 +26,22 @@ def clip_box(box: CollarBox, width: int, height: int) -> Box:
 
 
 def fuse_depth(frames: Sequence[np.ndarray]) -> np.ndarray:
-    """Per-pixel median of the valid (non-zero) readings of same-size depth frames; 0 where none."""
-    stack = np.stack(frames).astype(np.float32)
-    stack[stack <= 0] = np.nan
-    count = np.sum(~np.isnan(stack), axis=0)
-    ordered = np.sort(stack, axis=0)
-    lo = np.take_along_axis(ordered, np.maximum((count - 1) // 2, 0)[None], axis=0)[0]
-    hi = np.take_along_axis(ordered, np.maximum(count // 2, 0)[None], axis=0)[0]
-    fused = 0.5 * (lo + hi)
-    fused[count == 0] = 0.0
+    """Per-pixel median of the valid (non-zero) readings of same-size depth frames; 0 where none.
+
+    The frames are ordered pixel by pixel with a sorting network of whole-frame minima and maxima
+    (odd-even transposition: as many rounds as frames), missing readings last."""
+    ordered = [np.where(f > 0, f, np.inf).astype(np.float32) for f in frames]
+    count = sum((f < np.inf).astype(np.intp) for f in ordered)
+    for start in range(len(ordered)):
+        for i in range(start % 2, len(ordered) - 1, 2):
+            low = np.minimum(ordered[i], ordered[i + 1])
+            np.maximum(ordered[i], ordered[i + 1], out=ordered[i + 1])
+            ordered[i] = low
+    stack = np.stack(ordered)
+    lo = np.take_along_axis(stack, np.maximum((count - 1) // 2, 0)[None], axis=0)[0]
+    hi = np.take_along_axis(stack, count[None] // 2, axis=0)[0]
+    fused = np.zeros(lo.shape, np.float32)
+    np.multiply(lo + hi, 0.5, out=fused, where=count > 0)
     return fused
 
 
