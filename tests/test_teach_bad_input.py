@@ -12,10 +12,11 @@ import pytest
 from consumers import ConsumerGraph
 from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation,
                              VarGrasp)
+from consumers.teach.camera import InputError, depth_metres
 from consumers.teach.lapel_model import decode_lapel_model
 from eventlog.log_reader import LogReader
 from eventlog.log_writer import LogWriter
-from schemas import RawImage, TrialStart, topics
+from schemas import Header, RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
 from tests.conftest import CliResult
 from tests.test_teach_chain import Events, model, of, run, session, setup_events, trial_events  # noqa: F401
@@ -78,6 +79,38 @@ def test_a_depth_image_of_the_wrong_encoding_is_reported(model: bytes) -> None:
     derived = run(graph(model), three_trials(middle))
     assert_other_trials_go_through(derived)
     assert sum("encoding is '32FC1'" in r.reason for r in skips(derived, "teach.lapel")) == 3
+
+
+@pytest.mark.parametrize("width, height, step, size, why", [
+    (1, 2, 3, 6, "step 3 is invalid: a 16UC1 row of 1 pixels needs an even step of at least 2 bytes"),
+    (4, 2, 7, 14, "step 7 is invalid"),
+    (4, 2, 6, 16, "step 6 is invalid: a 16UC1 row of 4 pixels needs an even step of at least 8 bytes"),
+    (4, 2, 10, 19, "has 19 bytes, expected 20"),
+    (0, 2, 2, 4, "size 0x2 is empty"),
+])
+def test_a_depth_image_whose_layout_does_not_add_up_is_an_input_error(width: int, height: int, step: int,
+                                                                       size: int, why: str) -> None:
+    image = RawImage(header=Header(seq=0, stamp_ns=1), width=width, height=height, encoding="16UC1", step=step,
+                     data=bytes(size))
+    with pytest.raises(InputError, match=why):
+        depth_metres(image)
+
+
+def test_a_padded_depth_row_is_read_without_its_padding() -> None:
+    rows = np.array([[1000, 2000, 7, 7], [3000, 0, 7, 7]], "<u2")
+    image = RawImage(header=Header(seq=0, stamp_ns=1), width=2, height=2, encoding="16UC1", step=8,
+                     data=rows.tobytes())
+    assert np.allclose(depth_metres(image), [[1.0, 2.0], [3.0, 0.0]], rtol=1e-6, atol=0)
+
+
+def test_a_depth_image_with_an_odd_step_is_reported(model: bytes) -> None:
+    middle = [(t, msgspec.structs.replace(e, step=e.step + 1, data=e.data + bytes(e.height))
+               if isinstance(e, RawImage) else e) for t, e in middle_trial()]
+    derived = run(graph(model), three_trials(middle))
+    assert_other_trials_go_through(derived)
+    reports = skips(derived, "teach.lapel")
+    assert sum("even step of at least 1280 bytes" in r.reason for r in reports) == 3
+    assert [r.trial for r in reports] == [1, 1, 1, 1]
 
 
 @pytest.mark.parametrize("bad, why", [

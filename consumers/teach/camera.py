@@ -96,8 +96,11 @@ def depth_metres(image: RawImage) -> np.ndarray:
     """A 16UC1 millimetre depth image as float32 metres (0 where depth is missing)."""
     if image.encoding != "16UC1":
         raise InputError(f"depth image encoding is {image.encoding!r}, expected '16UC1'")
-    if image.width <= 0 or image.height <= 0 or image.step < 2 * image.width:
-        raise InputError(f"depth image size {image.width}x{image.height} step {image.step} is invalid")
+    if image.width <= 0 or image.height <= 0:
+        raise InputError(f"depth image size {image.width}x{image.height} is empty")
+    if image.step % 2 or image.step < 2 * image.width:
+        raise InputError(f"depth image step {image.step} is invalid: a 16UC1 row of {image.width} pixels needs an "
+                         f"even step of at least {2 * image.width} bytes")
     if len(image.data) < image.step * image.height:
         raise InputError(f"depth image has {len(image.data)} bytes, expected {image.step * image.height}")
     rows = np.frombuffer(image.data, dtype="<u2", count=image.step * image.height // 2)
