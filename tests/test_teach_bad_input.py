@@ -13,7 +13,7 @@ from consumers import ConsumerGraph
 from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation,
                              VarGrasp)
 from consumers.teach.camera import InputError, depth_metres
-from consumers.teach.lapel_model import decode_lapel_model
+from consumers.teach.lapel_model import ModelError, decode_lapel_model
 from eventlog.log_reader import LogReader
 from eventlog.log_writer import LogWriter
 from schemas import Header, RawImage, TrialStart, topics
@@ -132,6 +132,27 @@ def test_a_model_of_another_descriptor_size_is_reported(model: bytes) -> None:
     derived = run(graph(bad), session(1, seed=6))
     (skip,) = skips(derived, "teach.lapel")
     assert f"has {len(m.weights) - 3} weights" in skip.reason
+
+
+@pytest.mark.parametrize("change, why", [
+    ({"cell": 0}, "cell 0 must be at least 1"),
+    ({"step": 0}, "step 0 must be at least 1"),
+    ({"grid": 0}, "grid 0 must be at least 1"),
+    ({"smooth": -1}, "smooth -1 must be at least 0"),
+    ({"cell": 1000}, "a descriptor would depend on pixels 1505 px away"),
+    ({"rings": (2, 6, 9)}, "rings (2, 6, 9) must start with the single pole bin"),
+    ({"rings": (1, 0, 16)}, "rings (1, 0, 16)"),
+])
+def test_a_model_with_unusable_finddd_parameters_is_reported(model: bytes, change: dict[str, object],
+                                                             why: str) -> None:
+    m = decode_lapel_model(model)
+    bad = msgspec.json.encode(msgspec.structs.replace(m, finddd=msgspec.structs.replace(m.finddd, **change)))
+    with pytest.raises(ModelError, match="lapel model FINDDD parameters are unusable: "):
+        decode_lapel_model(bad)
+    derived = run(graph(bad), session(1, seed=6))
+    (skip,) = skips(derived, "teach.lapel")
+    assert skip.topic == "files/model" and why in skip.reason
+    assert not of(derived, LAPEL_SCORES)
 
 
 def test_too_few_trials_for_the_split_are_reported_and_counted(model: bytes) -> None:

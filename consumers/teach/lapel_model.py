@@ -15,9 +15,11 @@ from typing import Literal
 import msgspec
 import numpy as np
 
-from .finddd import FindddParams
+from .finddd import FindddParams, hemisphere_bins
 
 MODEL_KIND = "eventlog.teach.lapel-logistic"
+MAX_MARGIN = 640
+"""Pixels round a pixel that its descriptor may depend on: at most the Kinect's image width."""
 
 
 class ModelError(ValueError):
@@ -61,10 +63,31 @@ def decode_lapel_model(data: bytes) -> LapelModel:
         model = msgspec.json.decode(data, type=LapelModel)
     except (msgspec.DecodeError, msgspec.ValidationError) as e:
         raise ModelError(f"not a lapel model file ({e})") from None
+    problem = finddd_problem(model.finddd)
+    if problem:
+        raise ModelError(f"lapel model FINDDD parameters are unusable: {problem}")
     if len(model.weights) != model.finddd.dims:
         raise ModelError(f"lapel model has {len(model.weights)} weights but its FINDDD descriptor has "
                          f"{model.finddd.dims} components")
+    try:
+        hemisphere_bins(model.finddd.rings)
+    except ValueError as e:
+        raise ModelError(f"lapel model FINDDD parameters are unusable: {e}") from None
     return model
+
+
+def finddd_problem(params: FindddParams) -> str:
+    """Why FINDDD cannot describe pixels with these cell, grid, step and smooth sizes, or '' when it
+    can (``hemisphere_bins`` checks the rings)."""
+    for name in ("cell", "grid", "step"):
+        if getattr(params, name) < 1:
+            return f"{name} {getattr(params, name)} must be at least 1"
+    if params.smooth < 0:
+        return f"smooth {params.smooth} must be at least 0 (0: no smoothing)"
+    if params.margin > MAX_MARGIN:
+        return (f"a descriptor would depend on pixels {params.margin} px away (grid x cell / 2 + smooth + step), "
+                f"beyond the {MAX_MARGIN} px image")
+    return ""
 
 
 def lapel_probability(model: LapelModel, descriptors: np.ndarray) -> np.ndarray:
