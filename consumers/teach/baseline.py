@@ -20,6 +20,8 @@ from .skips import TeachConsumer
 
 
 class BaselineParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Parameters of ``teach.baseline``: the depth offset and yaw the robot grasps with at the best pixel."""
+
     grasp_depth_m: Annotated[float, msgspec.Meta(ge=-1.0, le=1.0)] = 0.0
     """Added to the measured surface depth at the best pixel (the robot's constant grasp depth), m,
     within 1 m either way (the Kinect stands about 1 m above the table)."""
@@ -64,10 +66,14 @@ class BaselineGrasp(TeachConsumer):
 
 
 class Proposer:
-    """The robot's proposal for one trial, computed live by the same consumer chain as in replay.
+    """The live baseline chain: a callable object that runs ``teach.lapel`` and ``teach.baseline`` on
+    one trial's events and returns the robot's proposal, the grasp replay derives from them.
 
-    ``propose(events)`` takes the trial's events so far (calibration, pose, depth, collar box, in
-    stream order) and returns the baseline grasp, or None when the chain could not place one.
+    Calling it with the trial's events so far (calibration, pose, depth, collar box, in stream
+    order) returns the baseline grasp, or None when the chain could not place one; every call
+    builds fresh consumers. Not to be confused with ``producers.teach.Proposer``, the simulator's
+    type of any ``propose(events) -> GraspPoint`` function, which ``eventlog/scenarios.py`` builds
+    from this class.
     """
 
     def __init__(self, model: bytes, lapel: LapelParams | None = None, baseline: BaselineParams | None = None):

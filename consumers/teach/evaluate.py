@@ -33,6 +33,8 @@ PREDICTING = ("teach.lapel", "teach.baseline", "teach.features", "teach.teleop",
 
 
 class EvaluationParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Parameters of ``teach.evaluation``: what counts as a good grasp, and the further random splits."""
+
     near_cm: Annotated[float, msgspec.Meta(ge=0.0)] = 3.0
     """Radius round the true good grasp that counts as the upper centre of the collar, cm."""
     shirt_min_height_mm: Annotated[float, msgspec.Meta(ge=0.0)] = 1.0

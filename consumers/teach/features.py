@@ -41,6 +41,8 @@ def feature_row(maxima: list[ScoreMaximum], count: int) -> list[float]:
 
 
 class FeatureParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Parameters of ``teach.features``: how many score maxima make a trial's feature row, how far apart."""
+
     count: Annotated[int, msgspec.Meta(ge=1, le=64)] = 4
     """Maxima per trial (4 in the paper: 16 features), 1 to 64."""
     radius: Annotated[int, msgspec.Meta(ge=0, le=320)] = 4

@@ -32,6 +32,8 @@ ROBOT = "teach_arm"
 
 
 class TeleopParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Parameters of ``teach.teleop``: the Butterworth low-pass on the hand and the hand-to-gripper scale."""
+
     order: Annotated[int, msgspec.Meta(ge=1, le=8)] = 1
     """Butterworth order, 1 to 8 (paper Sec. 2.1: first order)."""
     cutoff: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] = 0.5

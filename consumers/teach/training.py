@@ -33,6 +33,9 @@ TRAINING_TOPICS = (topics.TRIAL, *CAMERA_TOPICS, topics.KINECT_DEPTH, topics.TRU
 
 
 class LabelParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """How the lapel model's training pixels are labelled and drawn (``eventlog train finddd``; the module
+    docstring gives the labelling rule)."""
+
     raise_m: Annotated[float, msgspec.Meta(ge=0.0)] = 0.004
     """Height above the shirt surface from which a box pixel is raised (collar), m."""
     surface_percentile: Annotated[float, msgspec.Meta(ge=0.0, le=100.0)] = 75.0
@@ -47,6 +50,7 @@ class LabelParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Seed of the pixel draw."""
 
     def describe(self) -> str:
+        """The labelling rule in words, as the model file records it."""
         return (f"lapel = true collar box pixel at least {self.raise_m * 1000:.1f} mm above the "
                 f"{self.surface_percentile:.0f}th percentile of the box depth, with shirt-frame x < "
                 f"{self.front_m * 1000:.0f} mm (in front of the neck centre)")

@@ -91,6 +91,8 @@ def fit_split(rows: Mapping[int, np.ndarray], labels: Mapping[int, np.ndarray], 
 
 
 class VarParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Parameters of ``teach.var``: the seeded train/test split of the trials and the optional intercept."""
+
     seed: Annotated[int, msgspec.Meta(ge=0)] = 0
     """Seed of the random train/test split (>= 0)."""
     test_fraction: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] = 0.2
