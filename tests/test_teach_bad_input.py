@@ -206,8 +206,9 @@ def test_a_negative_trial_number_is_reported_and_the_replay_goes_on(cli: Callabl
                                                                     tmp_path: Path) -> None:
     rng = np.random.default_rng(40)
     recording = tmp_path / "negative.mcap"
+    events = setup_events() + trial_events(-3, rng, 10_000_000_000) + trial_events(0, rng, 20_000_000_000)
     with LogWriter(recording) as writer:
-        for topic, event in setup_events() + trial_events(-3, rng, 10_000_000_000) + trial_events(0, rng, 20_000_000_000):
+        for topic, event in events:
             writer.write(topic, event)
     cli("replay", recording, "-o", tmp_path / "out.mcap").ok()
     with LogReader(tmp_path / "out.mcap") as reader:
