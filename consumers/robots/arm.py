@@ -70,6 +70,7 @@ class Arm:
         self.lower = np.array([lo for lo, _ in limits])
         self.upper = np.array([hi for _, hi in limits])
         self.max_force = np.array(spec.max_force or [i[10] for i in info])
+        self._forces = self.max_force.tolist()
         for j, (lo, hi) in zip(spec.arm_joints, limits):
             pb.changeDynamics(body, j, jointLowerLimit=lo, jointUpperLimit=hi, physicsClientId=client)
         for j in spec.finger_joints:
@@ -112,7 +113,7 @@ class Arm:
     def hold(self, q: Sequence[float]) -> None:
         """Position-control the arm joints towards ``q`` at their force limits."""
         pb.setJointMotorControlArray(self.body, self.spec.arm_joints, pb.POSITION_CONTROL, targetPositions=list(q),
-                                     forces=self.max_force.tolist(), physicsClientId=self.client)
+                                     forces=self._forces, physicsClientId=self.client)
 
     def hold_fingers(self, opening: float, force: float) -> None:
         """Position-control both fingers to ``opening`` from the centre."""
@@ -228,18 +229,10 @@ class Arm:
                                         physicsClientId=self.client)[4])
 
 
-def min_jerk(tau: float) -> float:
-    """Progress 0..1 of a minimum-jerk motion at normalised time ``tau`` (Flash & Hogan 1985)."""
-    return min_jerk_rates(tau)[0]
-
-
-def min_jerk_rates(tau: float) -> tuple[float, float, float]:
-    """Progress of a minimum-jerk motion at normalised time ``tau`` (0 before the start, 1 after the end) and
-    its first and second derivatives with respect to ``tau``."""
-    if tau >= 1.0:
-        return 1.0, 0.0, 0.0
-    if tau <= 0.0:
-        return 0.0, 0.0, 0.0
+def min_jerk_rates(tau: float | np.ndarray) -> tuple[float | np.ndarray, float | np.ndarray, float | np.ndarray]:
+    """Progress of a minimum-jerk motion (Flash & Hogan 1985) at normalised time ``tau`` (a float or an array of
+    them): 0 before the start, 1 after the end; and its first and second derivatives with respect to ``tau``."""
+    tau = np.clip(tau, 0.0, 1.0) if isinstance(tau, np.ndarray) else min(1.0, max(0.0, tau))
     t2 = tau * tau
     return 10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30.0 * t2 * (1.0 - tau) ** 2, 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2)
 

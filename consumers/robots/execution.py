@@ -94,9 +94,9 @@ class WorldRun:
         self.object = build_object(client, truth.object_id, position, yaw)
         self.base = tuple(params.start)
         self.arm = MobileManipulator(client, self.base)
-        for static in (self.table, self.support):
-            if static is not None:  # the kinematic base drives past furniture; the map keeps it off the table
-                pb.setCollisionFilterPair(self.arm.body, static, -1, -1, 0, physicsClientId=client)
+        self.statics = tuple(body for body in (self.table, self.support) if body is not None)
+        for static in self.statics:  # the kinematic base drives past furniture; the map keeps it off the table
+            pb.setCollisionFilterPair(self.arm.body, static, -1, -1, 0, physicsClientId=client)
         self.arm.hold(SPEC.home)
         self.arm.hold_fingers(SPEC.finger_travel, params.grip_force_n)
         self.rng = rng
@@ -190,13 +190,15 @@ class WorldRun:
         path = np.vstack([self.arm.arm_q(), *waypoints])
         steps = max(1, round(duration / self.params.time_step_s))
         seconds, legs = steps * self.params.time_step_s, len(path) - 1
-        for k in range(1, steps + 1):
-            progress, rate, acceleration = min_jerk_rates(k / steps)
-            s = progress * legs
-            i = min(int(s), legs - 1)
-            leg = path[i + 1] - path[i]
-            self.target = path[i] + (s - i) * leg
-            self.rates = (leg * (rate * legs / seconds), leg * (acceleration * legs / seconds**2))
+        progress, rate, acceleration = min_jerk_rates(np.arange(1, steps + 1) / steps)
+        s = progress * legs
+        i = np.minimum(s.astype(int), legs - 1)
+        leg = np.diff(path, axis=0)[i]
+        targets = path[i] + (s - i)[:, None] * leg
+        velocities = leg * (rate * legs / seconds)[:, None]
+        accelerations = leg * (acceleration * legs / seconds**2)[:, None]
+        for k in range(steps):
+            self.target, self.rates = targets[k], (velocities[k], accelerations[k])
             self._step()
             if estop and self._touching_static():
                 self.outcome.reason = "emergency stop: the hand touched the table or the object's base"
@@ -221,8 +223,10 @@ class WorldRun:
         return False
 
     def _touching_static(self) -> bool:
-        return any(pb.getContactPoints(self.arm.body, body, physicsClientId=self.client)
-                   for body in (self.table, self.support) if body is not None)
+        for body in self.statics:
+            if pb.getContactPoints(self.arm.body, body, physicsClientId=self.client):
+                return True
+        return False
 
     def _idle(self, seconds: float) -> None:
         for _ in range(round(seconds / self.params.time_step_s)):

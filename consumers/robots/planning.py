@@ -9,7 +9,7 @@ The planner's client holds only the arm, its base put at each candidate pose it 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import msgspec
@@ -142,20 +142,10 @@ def plan_grasp(arm: MobileManipulator, grasp_laser: np.ndarray, world_from_laser
     grasp_world = world_from_laser @ grasp_laser
     opening = preshape(grasp_world, params, arm.spec.finger_travel)
     reach = max_reach()
-    candidates = []
-    nearest = math.inf
-    for base in base_candidates(grasp_world, params):
-        laser_from_robot = inverse(world_from_laser) @ robot_frame(base)
-        distance = float(np.linalg.norm(grasp_laser[:3, 3] - laser_from_robot[:3, 3]))
-        nearest = min(nearest, distance)
-        travel = math.hypot(base[0] - params.start[0], base[1] - params.start[1])
-        if distance < reach and travel <= params.max_travel_m and clear_of_table(base, params):
-            candidates.append((base, laser_from_robot, distance, travel))
-    if not candidates:
-        return Plan(False, f"out of reach: no base pose clear of the table within {params.max_travel_m:.1f} m "
-                           f"brings the target within {reach:.2f} m (nearest {nearest:.2f} m)", max_reach=reach)
+    first: tuple[tuple[float, float, float], float] | None = None
     best: IkSolution | None = None
-    for base, laser_from_robot, distance, travel in candidates:
+    for base, laser_from_robot, distance, travel in _reachable(grasp_laser, world_from_laser, params, reach):
+        first = first or (base, distance)
         grasp_robot = inverse(laser_from_robot) @ grasp_laser  # Eq. (4)
         arm.drive_to(base)
         for flip in (np.eye(3), FLIP_X):
@@ -167,10 +157,34 @@ def plan_grasp(arm: MobileManipulator, grasp_laser: np.ndarray, world_from_laser
                             approach=paths.approach, lift=paths.lift)
             if best is None or paths.position_error < best.position_error:
                 best = paths
+    if first is None:
+        nearest = min(distance for _, _, distance in _distances(grasp_laser, world_from_laser, params))
+        return Plan(False, f"out of reach: no base pose clear of the table within {params.max_travel_m:.1f} m "
+                           f"brings the target within {reach:.2f} m (nearest {nearest:.2f} m)", max_reach=reach)
     return Plan(False, f"IK failed: no joint solution within {params.ik_position_tol_m * 100:.0f} cm and "
                        f"{params.ik_orientation_tol_deg:.0f} deg (best {best.position_error * 100:.1f} cm, "
                        f"{math.degrees(best.orientation_error):.1f} deg)",
-                stage="ik", base=candidates[0][0], max_reach=reach, reach_distance=candidates[0][2])
+                stage="ik", base=first[0], max_reach=reach, reach_distance=first[1])
+
+
+def _distances(grasp_laser: np.ndarray, world_from_laser: np.ndarray, params: MobileParams
+               ) -> Iterator[tuple[tuple[float, float, float], np.ndarray, float]]:
+    """Every candidate base pose, in the order tried, with Sigma_R in Sigma_PT and the distance
+    |PT r_Obj - PT p_R| of Eq. (3)."""
+    laser_from_world = inverse(world_from_laser)
+    for base in base_candidates(world_from_laser @ grasp_laser, params):
+        laser_from_robot = laser_from_world @ robot_frame(base)
+        yield base, laser_from_robot, float(np.linalg.norm(grasp_laser[:3, 3] - laser_from_robot[:3, 3]))
+
+
+def _reachable(grasp_laser: np.ndarray, world_from_laser: np.ndarray, params: MobileParams, reach: float
+               ) -> Iterator[tuple[tuple[float, float, float], np.ndarray, float, float]]:
+    """The base poses satisfying Eq. (3) within the travel limit and clear of the table, in the order
+    tried, each with Sigma_R in Sigma_PT, the Eq. (3) distance and the travel from the start."""
+    for base, laser_from_robot, distance in _distances(grasp_laser, world_from_laser, params):
+        travel = math.hypot(base[0] - params.start[0], base[1] - params.start[1])
+        if distance < reach and travel <= params.max_travel_m and clear_of_table(base, params):
+            yield base, laser_from_robot, distance, travel
 
 
 def _paths(arm: MobileManipulator, target: np.ndarray, params: MobileParams) -> Plan | IkSolution:
