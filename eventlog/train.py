@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated
 
+import msgspec
 import typer
 
 from .console import err, out
@@ -36,7 +37,11 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
     from .log_reader import LogReader
     from .output import atomic_output
 
-    labels = LabelParams(raise_m=raise_mm / 1000.0, front_m=front_mm / 1000.0, pixels=pixels, seed=seed)
+    try:
+        labels = msgspec.convert({"raise_m": raise_mm / 1000.0, "front_m": front_mm / 1000.0, "pixels": pixels,
+                                  "seed": seed}, LabelParams)
+    except msgspec.ValidationError as e:
+        raise EventlogError(f"train finddd: bad option: {e}") from None
     finddd = FindddParams()
     samples: list[LapelSample] = []
     skipped: list[str] = []
