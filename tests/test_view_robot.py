@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
+
 import numpy as np
 import pytest
 from rerun.chunk import ChunkStore, RrdReader
@@ -64,3 +66,12 @@ def test_targets_in_the_robot_frame_hang_under_it(store: ChunkStore) -> None:
     assert target == pytest.approx(np.array([[0.4, 0.0, 0.1]] * len(BASES)))
     gripper = store.reader(index="sim_time", contents=f"/plots/robots/{ROBOT}/gripper_closed").to_arrow_table()
     assert gripper.column(f"/plots/robots/{ROBOT}/gripper_closed:Scalars:scalars").to_pylist() == [[1.0]]
+
+
+def test_the_teach_arm_is_drawn_link_by_link_from_its_joint_states(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parent.parent / "recordings"
+    stats = convert([root / "teach-1b.expected.mcap"], tmp_path / "arm.rrd", topics=["eventlog/robot/teach_arm/*"])
+    links = {k for k in stats.rows if k.startswith("world/robots/teach_arm/links/")}
+    assert {f"world/robots/teach_arm/links/panda_joint{i}" for i in range(1, 8)} <= links
+    joints = stats.rows["plots/robots/teach_arm/joints/panda_joint1"]
+    assert joints == stats.rows["world/robots/teach_arm/links/panda_joint1"] > 0

@@ -18,12 +18,26 @@ from consumers.robots.arm import Arm
 from consumers.laser.transforms import quaternion
 from consumers.robots.execution import BASE_JOINT_NAMES, ROBOT_FRAME
 from consumers.robots.manipulator import MobileManipulator, robot_frame
+from consumers.robots.panda import Panda
+from consumers.robots.teach_arm import ROBOT as TEACH_ROBOT
+from consumers.robots.teach_arm import TeachArmParams
 from consumers.robots.sim import connect, disconnect
 
-BUILDERS: dict[str, Callable[[int], Arm]] = {"mobile_manipulator": MobileManipulator}
+TEACH_ARM_BASE = TeachArmParams().base
+"""Where the teach arm stands (its consumer's default), in the world."""
+
+
+def _teach_arm_frame(_: Sequence[float]) -> np.ndarray:
+    frame = np.eye(4)
+    frame[:3, 3] = TEACH_ARM_BASE
+    return frame
+
+
+BUILDERS: dict[str, Callable[[int], Arm]] = {"mobile_manipulator": MobileManipulator,
+                                             TEACH_ROBOT: lambda client: Panda(client, TEACH_ARM_BASE)}
 """Robot name (JointState.robot) -> the builder of its body in a client."""
 FRAMES: dict[str, tuple[str, Callable[[Sequence[float]], np.ndarray]]] = {
-    "mobile_manipulator": (ROBOT_FRAME, robot_frame)}
+    "mobile_manipulator": (ROBOT_FRAME, robot_frame), TEACH_ROBOT: ("teach_arm_base", _teach_arm_frame)}
 """Robot name -> the name of its robot frame (Sigma_R, where its arm targets are given) and that frame's 4x4
 pose in the world for a base pose (x, y, yaw)."""
 TIME_STEP = 1.0 / 240.0
