@@ -139,6 +139,8 @@ class WorldRun:
         if not self._close():
             return self._finish()
         self.outcome.stage = "lift"
+        pb.setPhysicsEngineParameter(numSolverIterations=self.params.lift_solver_iterations,
+                                     physicsClientId=self.client)
         self._command("lift", None, "world", self.params.lift_m)
         self._track(plan.lift, self.params.lift_m / self.params.lift_speed_mps)
         self._idle(HOLD_S)

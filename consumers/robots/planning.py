@@ -67,6 +67,10 @@ class MobileParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     localisation_sigma_deg: float = 0.0
     min_lift_share: float = 0.5
     """The object must rise at least this share of the lift to count as lifted."""
+    lift_solver_iterations: int = 30
+    """Constraint-solver iterations while lifting and holding (50 before, sim.py): the closing fingers' motor
+    load is read with the solver fully iterated; a held object's few contacts settle with fewer (the 36
+    laser trials of seed 1 with 2 users: the same 28 grasped, lifts within 2.4 cm of those at 50)."""
 
 
 @dataclass(frozen=True)
