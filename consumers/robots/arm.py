@@ -234,7 +234,8 @@ def min_jerk_rates(tau: float | np.ndarray) -> tuple[float | np.ndarray, float |
     them): 0 before the start, 1 after the end; and its first and second derivatives with respect to ``tau``."""
     tau = np.clip(tau, 0.0, 1.0) if isinstance(tau, np.ndarray) else min(1.0, max(0.0, tau))
     t2 = tau * tau
-    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30.0 * t2 * (1.0 - tau) ** 2, 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2)
+    progress = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    return progress, 30.0 * t2 * (1.0 - tau) ** 2, 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2)
 
 
 def orientation_error(a: np.ndarray, b: np.ndarray) -> float:

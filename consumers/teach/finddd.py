@@ -96,7 +96,8 @@ def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2, step: 
     np.subtract(dvy * duz, dvz * duy, out=nx)
     np.subtract(dvz * dux, dvx * duz, out=ny)
     np.subtract(dvx * duy, dvy * dux, out=nz)
-    ok[inner] = (valid[inner] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s] & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
+    ok[inner] = (valid[inner] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s]
+                 & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
     norm = np.sqrt(nx * nx + ny * ny + nz * nz)
     good = ok[inner]
     good &= norm > 0
