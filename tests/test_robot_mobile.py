@@ -133,3 +133,18 @@ def test_an_ideal_drag_on_a_box_grasps_it_and_replays_identically() -> None:
     assert len(joints) > 100 and np.all(stamps == 20_000_000)  # 50 Hz on the simulated clock
     second = _run_session("J", 3)
     assert [msgspec.json.encode(e) for _, e in first] == [msgspec.json.encode(e) for _, e in second]
+
+
+def test_in_free_space_the_arm_reports_the_motion_of_its_path() -> None:
+    """Before it touches anything the arm follows its joint path without stepping the dynamics: its velocities
+    are the rate of change of its positions and its torques carry it against gravity."""
+    out = _run_session("J", 3)
+    commands = {e.kind: e.header.stamp_ns for t, e in out if t == topics.MOBILE_COMMAND}
+    moving = [e for t, e in out if t == topics.MOBILE_JOINTS and commands["move_to"] < e.header.stamp_ns
+              < commands["approach"]]
+    arm = slice(3, 9)  # after the base's x, y, yaw
+    position = np.array([e.position[arm] for e in moving])
+    velocity = np.array([e.velocity[arm] for e in moving])
+    assert len(moving) > 10 and np.abs(velocity).max() > 0.1
+    np.testing.assert_allclose(velocity[1:-1], (position[2:] - position[:-2]) / 0.04, atol=0.01)
+    assert min(abs(e.effort[4]) for e in moving) > 1.0  # the shoulder pitch holds the arm up

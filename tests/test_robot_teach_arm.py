@@ -6,10 +6,11 @@ import math
 
 import msgspec
 import numpy as np
+import pybullet as pb
 import pytest
 
 from consumers.robots import TeachArm
-from consumers.robots.panda import Panda
+from consumers.robots.panda import SPEC, Panda
 from consumers.robots.sim import connect, disconnect
 from consumers.robots.teach_arm import ROBOT, TeachArmParams, down_pose
 from schemas import GraspPoint, Header, Pose, Quaternion, RobotCommand, TrialStart, Vector3, topics
@@ -99,3 +100,26 @@ def test_a_broken_teleoperation_target_stops_the_arm_without_a_target() -> None:
                                                                              Quaternion(0.0, 0.0, 0.0, 0.0))))
     commands = [e for t, e in _run(events) if t == topics.TEACH_ARM_EXECUTED]
     assert [(c.kind, c.target) for c in commands][1] == ("stop", None)
+
+
+def test_the_arm_following_its_path_reports_what_its_dynamics_would(outputs) -> None:
+    """In free space the arm follows its joint path without stepping the dynamics: its velocities are the rate
+    of change of its positions, and standing still its torques are those its motors hold it up with."""
+    states = [e for t, e in outputs if t == topics.TEACH_ARM_JOINTS]
+    moving = [e for e in states if 1.1 * S < e.header.stamp_ns < 2.9 * S]  # the move to the baseline grasp
+    position, velocity = np.array([e.position for e in moving]), np.array([e.velocity for e in moving])
+    assert np.abs(velocity).max() > 0.1
+    np.testing.assert_allclose(velocity[1:-1], (position[2:] - position[:-2]) / 0.04, atol=0.01)
+    standing = next(e for e in states if e.header.stamp_ns == S // 2)
+    client = connect(0.004)
+    try:
+        arm = Panda(client, TeachArmParams().base)
+        arm.hold(SPEC.home)
+        arm.hold_fingers(SPEC.finger_travel, TeachArmParams().grip_force_n)
+        for _ in range(250):
+            pb.stepSimulation(physicsClientId=client)
+        _, _, held = arm.joint_states()
+    finally:
+        disconnect(client)
+    np.testing.assert_allclose(standing.effort[:7], held[:7], atol=0.05)
+    assert np.abs(standing.effort[1]) > 5.0  # the shoulder carries the arm

@@ -138,3 +138,17 @@ def test_fused_depth_is_the_median_of_valid_readings() -> None:
     c = np.array([[2.0, 4.0, 0.0], [9.0, 0.0, 0.0]], np.float32)
     fused = fuse_depth([a, b, c])
     assert np.allclose(fused, [[2.0, 3.0, 0.0], [4.0, 5.0, 0.0]])
+
+
+@pytest.mark.parametrize("count", [1, 2, 3, 4, 5])
+def test_fused_depth_of_any_number_of_frames_with_holes(count: int) -> None:
+    rng = np.random.default_rng(count)
+    frames = [np.where(rng.random((30, 40)) < 0.3, 0.0, rng.uniform(0.5, 2.0, (30, 40))).astype(np.float32)
+              for _ in range(count)]
+    for f in frames:
+        f[0, :3] = 0.0  # no reading in any frame
+    fused = fuse_depth(frames)
+    assert fused.dtype == np.float32
+    for (i, j), value in np.ndenumerate(fused):
+        readings = [f[i, j] for f in frames if f[i, j] > 0]
+        assert value == pytest.approx(float(np.median(readings)) if readings else 0.0, abs=1e-6)
