@@ -1,11 +1,10 @@
 """FINDDD: Fast Integral Normal 3D descriptors of a depth image (Ramisa et al., IROS 2013).
 
 Plain functions, arrays in and arrays out. Surface normals come from the smoothed depth; each
-normal votes softly into orientation bins spread over the hemisphere facing the camera; one box
-filter of running sums per bin gives every cell sum in constant time per pixel (what the paper's
-integral image gives in four lookups); the descriptor of a pixel is the concatenation of the bin sums
-of a ``grid`` x ``grid`` array of ``cell``-pixel cells centred on it, L2-normalised. Everything is
-vectorised over pixels.
+normal votes softly into orientation bins spread over the hemisphere facing the camera; one
+integral image per bin gives every cell sum in four lookups; the descriptor of a pixel is the
+concatenation of the bin sums of a ``grid`` x ``grid`` array of ``cell``-pixel cells centred on it,
+L2-normalised. Everything is vectorised over pixels.
 """
 
 from __future__ import annotations
@@ -124,10 +123,20 @@ def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spac
     return cos.reshape(centres.shape[0], h, w)
 
 
-def cell_sums(plane: np.ndarray, cell: int) -> np.ndarray:
-    """Sums (H, W) of every cell x cell window of one bin's votes, indexed by its top-left pixel (zeros
-    beyond the plane): a box filter of running sums, the same for every window size."""
-    return cv2.boxFilter(plane, -1, (cell, cell), anchor=(0, 0), normalize=False, borderType=cv2.BORDER_CONSTANT)
+def integral_image(plane: np.ndarray) -> np.ndarray:
+    """The integral image (H+1, W+1) float64 of one bin's votes: I[y, x] = sum of plane[:y, :x]."""
+    return cv2.integral(np.ascontiguousarray(plane, dtype=np.float32), sdepth=cv2.CV_64F)
+
+
+def cell_sums(integral: np.ndarray, cell: int) -> np.ndarray:
+    """Sums (H-cell+1, W-cell+1) of every cell x cell window, indexed by its top-left pixel:
+    four lookups in the integral image."""
+    c = cell
+    right = cv2.subtract(integral[c:, c:], integral[:-c, c:])
+    left = cv2.subtract(integral[c:, :-c], integral[:-c, :-c])
+    out = np.empty(right.shape, np.float32)
+    cv2.subtract(right, left, dst=out, dtype=cv2.CV_32F)
+    return out
 
 
 def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
@@ -150,7 +159,7 @@ def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
     energy = None
     for k in range(b):
         padded[pad:pad + h, pad:pad + w] = votes[k]
-        s = cell_sums(padded, cell)
+        s = cell_sums(integral_image(padded), cell)
         sums.append(s)
         energy = s * s if energy is None else cv2.accumulateSquare(s, energy)
     norm2 = np.zeros((rh, rw), np.float32)
