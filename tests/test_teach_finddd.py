@@ -152,3 +152,16 @@ def test_fused_depth_of_any_number_of_frames_with_holes(count: int) -> None:
     for (i, j), value in np.ndenumerate(fused):
         readings = [f[i, j] for f in frames if f[i, j] > 0]
         assert value == pytest.approx(float(np.median(readings)) if readings else 0.0, abs=1e-6)
+
+
+def test_a_reused_output_buffer_gives_the_same_descriptors() -> None:
+    """``finddd(..., out=buffer)`` (what ``eventlog bench finddd`` times frame after frame) equals a fresh result."""
+    rng = np.random.default_rng(0)
+    v, u = np.mgrid[0:120, 0:160]
+    depth = (1.0 - 0.01 * np.exp(-((u - 80) ** 2 + (v - 60) ** 2) / 500.0) + rng.normal(0, 0.0015, u.shape))
+    depth[rng.random(depth.shape) < 0.02] = 0.0
+    intr = Intrinsics(fx=525.0, fy=525.0, cx=79.5, cy=59.5, width=160, height=120)
+    params = FindddParams()
+    buffer = np.full((params.dims, 120, 160), np.nan, np.float32)
+    assert np.array_equal(finddd(depth.astype(np.float32), intr, params, out=buffer),
+                          finddd(depth.astype(np.float32), intr, params))
