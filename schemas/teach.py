@@ -1,5 +1,5 @@
 """Derived events of the teaching-grasps experiment: lapel score maps, grasp features, the VAR
-model, skipped inputs and the evaluation tables, with the topics they go on."""
+model, skipped inputs and the evaluation tables (their topics are named in ``schemas.topics``)."""
 
 from __future__ import annotations
 
@@ -7,20 +7,8 @@ import msgspec
 
 from ._base import Event
 
-LAPEL_SCORES = "eventlog/teach/lapel_scores"
-BASELINE_GRASP = "eventlog/teach/grasp/baseline"
-GRASP_FEATURES = "eventlog/teach/features"
-TEACH_COMMAND = "eventlog/robot/teach_arm/command"
-USER_GRASP = "eventlog/teach/grasp/user"
-VAR_MODEL = "eventlog/teach/var_model"
-VAR_GRASP = "eventlog/teach/grasp/var"
-TEACH_EVALUATION = "eventlog/teach/evaluation"
-SKIPPED_PREFIX = "eventlog/teach/skipped"
-
-
-def skipped_topic(consumer: str) -> str:
-    """The topic on which a teach consumer reports the inputs it had to skip."""
-    return f"{SKIPPED_PREFIX}/{consumer}"
+from .topics import (BASELINE_GRASP, GRASP_FEATURES, LAPEL_SCORES, SKIPPED_PREFIX, TEACH_COMMAND,  # noqa: F401
+                     TEACH_EVALUATION, USER_GRASP, VAR_GRASP, VAR_MODEL, skipped_topic)
 
 
 class LapelScores(Event, kw_only=True):

@@ -19,7 +19,17 @@ LASER_GRASP = "eventlog/laser/grasp"
 LASER_RESULT = "eventlog/laser/result"
 LASER_EVALUATION = "eventlog/laser/evaluation"
 
+LAPEL_SCORES = "eventlog/teach/lapel_scores"
+BASELINE_GRASP = "eventlog/teach/grasp/baseline"
+GRASP_FEATURES = "eventlog/teach/features"
+USER_GRASP = "eventlog/teach/grasp/user"
+VAR_MODEL = "eventlog/teach/var_model"
+VAR_GRASP = "eventlog/teach/grasp/var"
+TEACH_EVALUATION = "eventlog/teach/evaluation"
+SKIPPED_PREFIX = "eventlog/teach/skipped"
+
 ROBOT_PREFIX = "eventlog/robot"
+TEACH_COMMAND = "eventlog/robot/teach_arm/command"
 MOBILE_COMMAND = "eventlog/robot/mobile/command"
 MOBILE_JOINTS = "eventlog/robot/mobile/joints"
 TEACH_ARM_EXECUTED = "eventlog/robot/teach_arm/executed"
@@ -28,6 +38,11 @@ TEACH_ARM_JOINTS = "eventlog/robot/teach_arm/joints"
 TRUTH_PREFIX = "eventlog/truth"
 TRUTH_SHIRT = "eventlog/truth/shirt"
 TRUTH_OBJECT = "eventlog/truth/object"
+
+
+def skipped_topic(consumer: str) -> str:
+    """The topic on which a teach consumer reports the inputs it had to skip."""
+    return f"{SKIPPED_PREFIX}/{consumer}"
 
 
 def is_truth(topic: str) -> bool:
