@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from consumers.teach.seeding import seeded_rng
+from consumers.seeding import seeded_rng
 from consumers.teach.var import fit_split, fit_var, minimum_trials, predict_var, split_trials
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 import msgspec
 import numpy as np
 
+from ..seeding import seeded_rng
 from .frame import grasp_rotation
 from .outliers import hampel_keep, longest_run
 from .plane import robust_plane
@@ -98,7 +99,7 @@ def instruct(points: np.ndarray, mode: str, params: InstructionParams, rng: np.r
 
 def drag_rng(seed: int, trial: int, drag: int) -> np.random.Generator:
     """The RANSAC generator of one drag, independent of the drags before it."""
-    return np.random.default_rng(np.random.SeedSequence([seed, trial, drag]))
+    return seeded_rng(seed, trial, drag)
 
 
 def _failed(instruction: Instruction, reason: str) -> Instruction:

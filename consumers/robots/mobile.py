@@ -18,6 +18,7 @@ from schemas.laser import LaserGrasp, LaserGraspResult
 
 from ..base import Consumer, Output
 from ..laser.transforms import checked_transform, matrix_pose, pose_matrix
+from ..seeding import seeded_rng
 from .execution import NAMES, Outcome, WorldRun
 from .manipulator import MobileManipulator
 from .planning import MobileParams, Plan, plan_grasp
@@ -97,7 +98,7 @@ class MobileGrasp(Consumer):
                                                        "to act in", stage="instruction"), plan, t0)]
         if self._world_client is None:
             self._world_client = connect(self.params.time_step_s)
-        rng = np.random.default_rng(np.random.SeedSequence([self.params.seed, grasp.trial]))
+        rng = seeded_rng(self.params.seed, grasp.trial)
         outcome = WorldRun(self._world_client, self.params, truth, rng).execute(plan)
         outputs: list[Output] = []
         for c in outcome.commands:

@@ -27,7 +27,7 @@ from .camera_state import CAMERA_TOPICS, CameraState
 from .collar import Box, collar_descriptors, fuse_depth
 from .finddd import FindddParams
 from .lapel_model import LapelSample
-from .seeding import seeded_rng
+from ..seeding import seeded_rng
 
 TRAINING_TOPICS = (topics.TRIAL, *CAMERA_TOPICS, topics.KINECT_DEPTH, topics.TRUTH_SHIRT)
 

@@ -14,7 +14,7 @@ from schemas.teach import GRASP_FEATURES, USER_GRASP, VAR_GRASP, VAR_MODEL, Gras
 
 from ..base import Output
 from .camera_state import CAMERA_TOPICS, CameraState
-from .seeding import seeded_rng
+from ..seeding import seeded_rng
 from .skips import TeachConsumer
 
 

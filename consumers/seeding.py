@@ -1,4 +1,4 @@
-"""Seeded random streams of the teach consumers: one numpy Generator per (seed, keys...)."""
+"""Seeded random streams of the consumers: one numpy Generator per (seed, keys...)."""
 
 from __future__ import annotations
 
