@@ -10,6 +10,7 @@ numbers go to ``laser-experiment.json`` and the table to ``laser-experiment.png`
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,8 @@ from .errors import EventlogError  # noqa: E402
 from .experiment import record_and_replay  # noqa: E402
 from .scenarios import ScenarioArgs  # noqa: E402
 
+FAILURE_WRAP = 80
+"""Characters per line of the failures column in the PNG."""
 COLUMNS = ("object", "developer", "paper", "users", "paper users", "failures")
 
 
@@ -110,13 +113,17 @@ def print_table(evaluations: dict[str, LaserEvaluation], rows: list[tuple[str, .
 
 def plot_table(rows: list[tuple[str, ...]], path: Path, seed: int, users: int) -> None:
     """The table as a PNG."""
-    fig, ax = plt.subplots(figsize=(13, 0.45 * len(rows) + 1.2), dpi=100)
+    text = [[*r[:-1], "\n".join(textwrap.wrap(r[-1], FAILURE_WRAP))] for r in rows]
+    lines = [max(1, cell.count("\n") + 1) for *_, cell in text]
+    fig, ax = plt.subplots(figsize=(13, 0.3 * sum(lines) + 0.2 * len(rows) + 1.2), dpi=100)
     ax.axis("off")
-    cells = ax.table(cellText=[list(r) for r in rows], colLabels=list(COLUMNS), loc="center", cellLoc="left",
+    cells = ax.table(cellText=text, colLabels=list(COLUMNS), loc="center", cellLoc="left",
                      colWidths=[0.17, 0.09, 0.08, 0.1, 0.09, 0.47])
     cells.auto_set_font_size(False)
     cells.set_fontsize(8)
-    cells.scale(1.0, 1.3)
+    row_height = 1.0 / (sum(lines) + len(rows) + 2)
+    for (row, _), cell in cells.get_celld().items():
+        cell.set_height(row_height * (1.5 if row == 0 else lines[row - 1] + 0.6))
     ax.set_title(f"Laser one-drag grasps (seed {seed}, {users} simulated users) beside the paper")
     fig.tight_layout()
     fig.savefig(path)
