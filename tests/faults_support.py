@@ -15,7 +15,7 @@ import zenoh
 from eventlog.bench.record import recorder_command
 from eventlog.bus import EventPublisher, free_endpoint, open_session
 from eventlog.codec import encode
-from eventlog.log_reader import MAGIC, LogReader
+from eventlog.log_reader import MAGIC
 from eventlog.scenario import _wait_until_connected
 from schemas import Header, LaserSample, RawImage
 
@@ -100,15 +100,6 @@ def start_producer(endpoint: str, topic: str, *, sensor: str = "laser", first_se
 def run_cli(*args: str | Path, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
     """``eventlog ARGS`` to its end."""
     return subprocess.run(recorder_command(*args), capture_output=True, text=True, timeout=timeout)
-
-
-def sequences(path: Path) -> dict[str, list[int]]:
-    """Each topic's message sequence numbers, in log order."""
-    found: dict[str, list[int]] = {}
-    with LogReader(path) as reader:
-        for m in reader.messages(raw=True):
-            found.setdefault(m.topic, []).append(m.sequence)
-    return found
 
 
 def record_offsets(data: bytes) -> list[int]:

@@ -21,7 +21,8 @@ from eventlog.log_reader import LogReader
 from schemas import LaserSample, RawImage, topics
 
 from .faults_support import (assert_prefixes, image_payload, laser_payload, one_line, publisher_to, run_cli,
-                             sequences, start_recorder, stop_recorder)
+                             start_recorder, stop_recorder)
+from .log_support import sequences
 
 LIMIT = 2_000_000
 DEADLINE_S = 20.0

@@ -20,8 +20,8 @@ import numpy as np
 from eventlog.log_reader import LogReader
 from schemas import LaserSample, RawImage, topics
 
-from .faults_support import (assert_prefixes, image_payload, laser_payload, publisher_to, run_cli, sequences,
-                             start_recorder)
+from .faults_support import (assert_prefixes, image_payload, laser_payload, publisher_to, run_cli, start_recorder)
+from .log_support import sequences
 
 KILLS = 20
 AT_ONCE = 5
