@@ -105,7 +105,8 @@ def publish(events: Iterable[tuple[str, Event]], publisher: EventPublisher, flow
     flow.wait(sent + flow.window)
 
 
-def _wait_until_connected(session: zenoh.Session) -> None:
+def wait_until_connected(session: zenoh.Session) -> None:
+    """Return once a subscriber to ``eventlog/**`` (the recorder) is reachable from ``session``."""
     probe = session.declare_publisher("eventlog/_probe")
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while not probe.matching_status.matching:
@@ -128,7 +129,7 @@ def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenari
         recorder = Recorder(recorder_session, output, scenario=scenario, seed=seed, extra=extra, on_stop=flow.stop)
         publisher = EventPublisher(producer_session)
         try:
-            _wait_until_connected(producer_session)
+            wait_until_connected(producer_session)
             publish(events, publisher, flow, report, realtime=realtime)
         finally:
             publisher.close()

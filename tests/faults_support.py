@@ -16,7 +16,7 @@ from eventlog.bench.record import recorder_command
 from eventlog.bus import EventPublisher, free_endpoint, open_session
 from eventlog.codec import encode
 from eventlog.log_reader import MAGIC
-from eventlog.scenario import _wait_until_connected
+from eventlog.scenario import wait_until_connected
 from schemas import Header, LaserSample, RawImage
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,7 +65,7 @@ def publisher_to(endpoint: str) -> Iterator[tuple[zenoh.Session, EventPublisher]
     session = open_session([], [endpoint])
     publisher = EventPublisher(session)
     try:
-        _wait_until_connected(session)
+        wait_until_connected(session)
         yield session, publisher
     finally:
         publisher.close()

@@ -12,7 +12,7 @@ import zenoh
 from eventlog.bus import schema_of
 from eventlog.codec import encode
 from eventlog.player import play
-from eventlog.scenario import _wait_until_connected
+from eventlog.scenario import wait_until_connected
 from schemas import topics
 
 from .log_support import START_NS, stream, write_log
@@ -32,7 +32,7 @@ class Received:
         self.samples: list[tuple[str, str, bytes]] = []
         self._subscriber = session.declare_subscriber("eventlog/**", self._on_sample)
         if publisher is not None:
-            _wait_until_connected(publisher)
+            wait_until_connected(publisher)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         self.samples.append((str(sample.key_expr), schema_of(sample.encoding)[1], sample.payload.to_bytes()))

@@ -16,7 +16,7 @@ from eventlog.bus import EventPublisher
 from eventlog.codec import encode
 from eventlog.log_reader import LogReader
 from eventlog.recorder import RECORDING_METADATA, Recorder, TopicStats
-from eventlog.scenario import _wait_until_connected
+from eventlog.scenario import wait_until_connected
 from schemas import Header, InvalidMessage, LaserSample, RawImage, topics
 
 from .log_support import START_NS, laser, stream
@@ -37,7 +37,7 @@ def _record(bus: tuple[zenoh.Session, zenoh.Session], output: Path, publish: Cal
     listener, connector = bus
     recorder = Recorder(listener, output, scenario="test", seed=7, **options)
     publisher = EventPublisher(connector)
-    _wait_until_connected(connector)
+    wait_until_connected(connector)
     sent = publish(publisher)
     deadline = time.monotonic() + 10
     while recorder.taken + sum(s.dropped + s.oversized for s in list(recorder.stats.values())) < sent:

@@ -30,7 +30,7 @@ from ..codec import encode
 from ..errors import EventlogError
 from ..log_reader import LogReader, ends_with_magic
 from ..log_writer import CHUNK_BYTES, _schema_bytes
-from ..scenario import FlowControl, _wait_until_connected
+from ..scenario import FlowControl, wait_until_connected
 from . import throughput
 
 GOALS = {"small_events": 0.3, "depth_frames": 0.7}
@@ -127,7 +127,7 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
         try:
             flow = FlowControl(session, window=0)
             publisher = EventPublisher(session)
-            _wait_until_connected(session)
+            wait_until_connected(session)
             start = time.perf_counter()
             for payload in workload.payloads:
                 publisher.publish_bytes(workload.topic, payload, workload.schema)

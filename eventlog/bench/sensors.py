@@ -28,7 +28,7 @@ from schemas import Header, LaserSample, LeapFrame, RawImage, topics
 
 from ..bus import EventPublisher, open_session
 from ..codec import encode
-from ..scenario import _wait_until_connected
+from ..scenario import wait_until_connected
 from .record import depth_surface, kinect_depth
 
 DEPTH_POOL = 8
@@ -145,7 +145,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     session = open_session([], args.connect)
     publisher = EventPublisher(session)
     try:
-        _wait_until_connected(session)
+        wait_until_connected(session)
         sys.stderr.write("publishing\n")
         sys.stderr.flush()
         sent = publish_at_rates(publisher, selected, args.seconds, stop, args.first_seq)
