@@ -1,8 +1,11 @@
 """Pure, deterministic algorithms that map events to events."""
 
+from . import (  # noqa: F401  (registers the laser and robot consumers)
+    laser,
+    robots,
+    teach,  # noqa: F401  (registers the teach consumers)
+)
 from .base import CONSUMERS, Consumer, NoParams, Output
 from .graph import ConsumerGraph, GraphError
-from . import teach  # noqa: F401  (registers the teach consumers)
-from . import laser, robots  # noqa: F401  (registers the laser and robot consumers)
 
 __all__ = ["CONSUMERS", "Consumer", "ConsumerGraph", "GraphError", "NoParams", "Output"]

@@ -1,6 +1,6 @@
 """eventlog: event-sourced logging and replay for robot grasping experiments."""
 
-from .quiet_import import import_silently
+from eventlog.quiet_import import import_silently
 
 __version__ = "0.1.0"
 """The one version number: the package's, and the one results files record in their provenance."""

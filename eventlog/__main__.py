@@ -1,5 +1,5 @@
 """``python -m eventlog`` runs the command line."""
 
-from .cli import main
+from eventlog.cli import main
 
 main()

@@ -2,8 +2,8 @@
 
 from ._base import SCHEMAS, Event, Header, json_schema, lookup
 from .foxglove import CameraCalibration, FrameTransform, PoseInFrame, RawImage
-from .grasp import GraspPoint
 from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
+from .grasp import GraspPoint
 from .laser import DragPoints, LaserEvaluation, LaserGrasp, LaserGraspResult, ObjectSuccess
 from .log import InvalidMessage
 from .robot import JointState, RobotCommand

@@ -6,9 +6,18 @@ from __future__ import annotations
 import msgspec
 
 from ._base import Event
-
-from .topics import (BASELINE_GRASP, GRASP_FEATURES, LAPEL_SCORES, SKIPPED_PREFIX, TEACH_COMMAND,  # noqa: F401
-                     TEACH_EVALUATION, USER_GRASP, VAR_GRASP, VAR_MODEL, skipped_topic)
+from .topics import (  # noqa: F401
+    BASELINE_GRASP,
+    GRASP_FEATURES,
+    LAPEL_SCORES,
+    SKIPPED_PREFIX,
+    TEACH_COMMAND,
+    TEACH_EVALUATION,
+    USER_GRASP,
+    VAR_GRASP,
+    VAR_MODEL,
+    skipped_topic,
+)
 
 
 class LapelScores(Event, kw_only=True):

@@ -27,7 +27,7 @@ from typing import Any
 from mcap import records as mcap_records
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, McapRecord, Message, MessageIndex, Metadata, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, McapRecord, Message, MessageIndex, Schema
 
 CONFORMANCE_DIR = Path(os.environ.get("EVENTLOG_MCAP_CONFORMANCE",
                                       Path(__file__).resolve().parents[2] / "shared" / "mcap-conformance"))

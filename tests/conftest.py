@@ -13,7 +13,7 @@ import pytest
 import typer.main
 import zenoh
 
-from eventlog.bus import free_endpoint, open_session
+from eventlog.bus.session import free_endpoint, open_session
 from eventlog.cli import app, main
 
 _command_of = functools.cache(typer.main.get_command)

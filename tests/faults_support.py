@@ -13,10 +13,10 @@ from pathlib import Path
 import zenoh
 
 from eventlog.bench.record import recorder_command
-from eventlog.bus import EventPublisher, free_endpoint, open_session
-from eventlog.codec import encode
-from eventlog.log_reader import MAGIC
-from eventlog.scenario import wait_until_connected
+from eventlog.bus.session import EventPublisher, free_endpoint, open_session
+from eventlog.files.codec import encode
+from eventlog.files.reader import MAGIC
+from eventlog.runtime.recording import wait_until_connected
 from schemas import Header, LaserSample, RawImage
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
-from eventlog.log_reader import LogReader
-from eventlog.log_writer import LogWriter
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from schemas import Event, Header, LaserButton, LaserSample, LeapGesture, Vector3, topics
 
 START_NS = 1_000_000_000

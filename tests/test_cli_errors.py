@@ -12,12 +12,11 @@ from pathlib import Path
 import pytest
 
 from eventlog.bench.record import recorder_command
-from eventlog.bus import free_endpoint
-from eventlog.log_writer import LogWriter
+from eventlog.bus.session import free_endpoint
+from eventlog.files.writer import LogWriter
 from schemas import LaserSample, topics
-
-from .conformance import CONFORMANCE_DIR
-from .log_support import laser, stream, write_log
+from tests.conformance import CONFORMANCE_DIR
+from tests.log_support import laser, stream, write_log
 
 LFS_POINTER = CONFORMANCE_DIR / "OneMessage" / "OneMessage.mcap"
 

@@ -5,10 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from eventlog.log_writer import LogWriter
+from eventlog.files.writer import LogWriter
 from schemas import LaserSample, LeapGesture, topics
-
-from .log_support import START_NS, stream
+from tests.log_support import START_NS, stream
 
 
 def _log(path: Path) -> Path:

@@ -6,13 +6,12 @@ import signal
 import time
 from pathlib import Path
 
-from eventlog.codec import encode
-from eventlog.log_reader import LogReader
-from eventlog.scenario import FlowControl
+from eventlog.files.codec import encode
+from eventlog.files.reader import LogReader
+from eventlog.runtime.recording import FlowControl
 from schemas import LaserSample, topics
-
-from .faults_support import STOP_TIMEOUT_S, publisher_to, start_recorder, stop_recorder
-from .log_support import START_NS, gesture, laser, sequences
+from tests.faults_support import STOP_TIMEOUT_S, publisher_to, start_recorder, stop_recorder
+from tests.log_support import START_NS, gesture, laser, sequences
 
 
 def _table(stdout: str) -> dict[str, list[str]]:

@@ -14,12 +14,11 @@ from pathlib import Path
 import pytest
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 
-from eventlog.bus import free_endpoint
+from eventlog.bus.session import free_endpoint
 from eventlog.errors import EventlogError
-from eventlog.log_reader import LogReader
-
-from . import conformance
-from .conformance import Case
+from eventlog.files.reader import LogReader
+from tests import conformance
+from tests.conformance import Case
 
 CASES = conformance.cases()
 FAMILIES = {"NoData": 6, "OneAttachment": 14, "OneMessage": 154, "OneMetadata": 14}

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from eventlog.log_reader import LogReader
+from eventlog.files.reader import LogReader
 
 
 def test_demo_writes_recordings_results_reports_and_rerun_files(tmp_path: Path) -> None:

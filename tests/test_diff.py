@@ -7,10 +7,9 @@ from pathlib import Path
 
 import msgspec
 
-from eventlog.log_writer import LogWriter
+from eventlog.files.writer import LogWriter
 from schemas import Header, LaserSample, TrialStart, topics
-
-from .log_support import laser, stream, write_log
+from tests.log_support import laser, stream, write_log
 
 
 def test_identical_files_are_the_same(cli, tmp_path: Path) -> None:

@@ -16,13 +16,20 @@ from pathlib import Path
 
 import numpy as np
 
-from eventlog.info import describe
-from eventlog.log_reader import LogReader
+from eventlog.files.info import describe
+from eventlog.files.reader import LogReader
 from schemas import LaserSample, RawImage, topics
-
-from .faults_support import (assert_prefixes, image_payload, laser_payload, one_line, publisher_to, run_cli,
-                             start_recorder, stop_recorder)
-from .log_support import sequences
+from tests.faults_support import (
+    assert_prefixes,
+    image_payload,
+    laser_payload,
+    one_line,
+    publisher_to,
+    run_cli,
+    start_recorder,
+    stop_recorder,
+)
+from tests.log_support import sequences
 
 LIMIT = 2_000_000
 DEADLINE_S = 20.0
@@ -64,7 +71,7 @@ def test_recorder_stops_inside_the_file_size_limit_with_a_whole_file(tmp_path: P
 
 WRITE_UNTIL_FULL = textwrap.dedent("""
     import resource, signal, sys
-    from eventlog.log_writer import LogWriter
+    from eventlog.files.writer import LogWriter
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))
     writer = LogWriter(sys.argv[1])

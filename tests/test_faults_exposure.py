@@ -18,11 +18,10 @@ from pathlib import Path
 import psutil
 
 from eventlog.bench.record import recorder_command
-from eventlog.bus import DEFAULT_LISTEN
-from eventlog.log_writer import LogWriter
+from eventlog.bus.session import DEFAULT_LISTEN
+from eventlog.files.writer import LogWriter
 from schemas import Header, LaserSample, topics
-
-from .faults_support import ROOT, start_producer, start_recorder, stop_recorder, tracked
+from tests.faults_support import ROOT, start_producer, start_recorder, stop_recorder, tracked
 
 PATH_CALLS = {"Path", "PurePath", "open", "join", "joinpath", "with_name", "with_suffix", "with_stem", "mkdir",
               "makedirs", "rename", "replace", "save", "mktemp", "NamedTemporaryFile"}

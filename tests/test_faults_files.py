@@ -20,17 +20,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from eventlog.consumer_setup import specs_for
-from eventlog.diff import diff_logs
 from eventlog.errors import EventlogError
-from eventlog.info import describe
-from eventlog.log_writer import LogWriter, session_metadata
-from eventlog.recover import recover
-from eventlog.replay import replay_file
+from eventlog.files.info import describe
+from eventlog.files.recover import recover
+from eventlog.files.writer import LogWriter, session_metadata
+from eventlog.runtime.consumer_specs import specs_for
+from eventlog.runtime.diff import diff_logs
+from eventlog.runtime.replay import replay_file
 from eventlog.view.convert import convert
 from schemas import Header, LaserButton, LaserSample, TrialStart, topics
-
-from .faults_support import one_line, record_offsets, run_cli
+from tests.faults_support import one_line, record_offsets, run_cli
 
 CALL_LIMIT_S = 20.0
 DEEP = b'{"header":' * 50_000

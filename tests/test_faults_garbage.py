@@ -15,14 +15,13 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from eventlog.codec import encode
-from eventlog.info import describe
-from eventlog.log_reader import LogReader
-from eventlog.recorder import MAX_PAYLOAD
-from eventlog.scenario import FlowControl
+from eventlog.bus.recorder import MAX_PAYLOAD
+from eventlog.files.codec import encode
+from eventlog.files.info import describe
+from eventlog.files.reader import LogReader
+from eventlog.runtime.recording import FlowControl
 from schemas import Header, InvalidMessage, LaserSample, LeapFrame, Vector3, topics
-
-from .faults_support import laser_payload, one_line, publisher_to, run_cli, start_recorder, stop_recorder
+from tests.faults_support import laser_payload, one_line, publisher_to, run_cli, start_recorder, stop_recorder
 
 LASER = LaserSample.__schema__
 ZERO = Vector3(0.0, 0.0, 0.0)

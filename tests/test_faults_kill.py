@@ -17,11 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from eventlog.log_reader import LogReader
+from eventlog.files.reader import LogReader
 from schemas import LaserSample, RawImage, topics
-
-from .faults_support import (assert_prefixes, image_payload, laser_payload, publisher_to, run_cli, start_recorder)
-from .log_support import sequences
+from tests.faults_support import assert_prefixes, image_payload, laser_payload, publisher_to, run_cli, start_recorder
+from tests.log_support import sequences
 
 KILLS = 20
 AT_ONCE = 5

@@ -22,12 +22,11 @@ from pathlib import Path
 import numpy as np
 import psutil
 
-from eventlog.bus import free_endpoint
-from eventlog.info import describe
-from eventlog.log_writer import CHUNK_BYTES
+from eventlog.bus.session import free_endpoint
+from eventlog.files.info import describe
+from eventlog.files.writer import CHUNK_BYTES
 from schemas import LaserSample, RawImage, topics
-
-from .faults_support import ROOT, image_payload, laser_payload, publisher_to, tracked
+from tests.faults_support import ROOT, image_payload, laser_payload, publisher_to, tracked
 
 QUEUE_BYTES = 32 * 1024 * 1024
 FLOOD = 240
@@ -38,8 +37,8 @@ RSS_SLACK = 32 * 2**20
 
 RECORDER = textwrap.dedent("""
     import dataclasses, json, signal, sys, threading, tracemalloc
-    from eventlog.bus import open_session
-    from eventlog.recorder import Recorder
+    from eventlog.bus.session import open_session
+    from eventlog.bus.recorder import Recorder
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     session = open_session([sys.argv[2]])

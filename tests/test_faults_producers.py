@@ -15,9 +15,8 @@ import signal
 import time
 from pathlib import Path
 
-from eventlog.info import describe
-
-from .faults_support import start_producer, start_recorder, stop_recorder
+from eventlog.files.info import describe
+from tests.faults_support import start_producer, start_recorder, stop_recorder
 
 STEADY, KILLED, RESUMED, RESTARTED = (f"eventlog/faults/{name}" for name in ("steady", "killed", "resumed",
                                                                               "restarted"))

@@ -8,7 +8,7 @@ import pytest
 
 from consumers.laser import LaserEvaluationConsumer
 from consumers.laser.evaluation import NO_RESULT, PAPER_SUBJECTS_RATE, failure_kind
-from eventlog.experiment_laser import paper_objects_rate, plot_table, table_rows
+from eventlog.experiments.laser import paper_objects_rate, plot_table, table_rows
 from schemas import Header, TrialStart, topics
 from schemas.laser import LaserGraspResult
 

@@ -9,13 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eventlog.codec import encode
 from eventlog.errors import EventlogError
-from eventlog.log_reader import LogReader
-from eventlog.log_writer import LogWriter
+from eventlog.files.codec import encode
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from schemas import LaserButton, LaserSample, LeapGesture, topics
-
-from .log_support import START_NS, button, gesture, laser, sequences, stream, write_log
+from tests.log_support import START_NS, button, gesture, laser, sequences, stream, write_log
 
 MAKERS = {topics.LASER_SAMPLE: laser, topics.LEAP_GESTURE: gesture, topics.LASER_BUTTON: button}
 TYPES = {topics.LASER_SAMPLE: LaserSample, topics.LEAP_GESTURE: LeapGesture, topics.LASER_BUTTON: LaserButton}

@@ -6,11 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from eventlog.log_reader import LogReader
-from eventlog.log_writer import LogWriter
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from schemas import topics
-
-from .log_support import sequences, stream
+from tests.log_support import sequences, stream
 
 
 def _log(path: Path) -> Path:

@@ -11,10 +11,9 @@ from mcap.records import Footer, MessageIndex, SummaryOffset
 from mcap.stream_reader import StreamReader
 
 from eventlog import __version__
-from eventlog.log_writer import CHUNK_SPAN_NS, LogWriter
+from eventlog.files.writer import CHUNK_SPAN_NS, LogWriter
 from schemas import LaserSample, LeapGesture, topics
-
-from .log_support import stream
+from tests.log_support import stream
 
 PERIOD_NS = 10_000_000
 

@@ -9,13 +9,12 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from eventlog.bus import schema_of
-from eventlog.codec import encode
-from eventlog.player import play
-from eventlog.scenario import wait_until_connected
+from eventlog.bus.player import play
+from eventlog.bus.session import schema_of
+from eventlog.files.codec import encode
+from eventlog.runtime.recording import wait_until_connected
 from schemas import topics
-
-from .log_support import START_NS, stream, write_log
+from tests.log_support import START_NS, stream, write_log
 
 PERIOD_NS = 10_000_000
 EVENTS = stream(100, PERIOD_NS)

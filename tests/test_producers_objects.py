@@ -10,8 +10,17 @@ import pytest
 
 from producers.scenes.laser_layout import TABLE_CENTRE, TABLE_SIZE, place_object
 from producers.scenes.objects import (
-    OBJECTS, TABLE_HEIGHT, body_position, build_floor, build_object, build_scene, build_support, build_table,
-    object_spec, object_to_world, resting_position,
+    OBJECTS,
+    TABLE_HEIGHT,
+    body_position,
+    build_floor,
+    build_object,
+    build_scene,
+    build_support,
+    build_table,
+    object_spec,
+    object_to_world,
+    resting_position,
 )
 from producers.scenes.primitives import MAX_PARTS, box, build_compound
 

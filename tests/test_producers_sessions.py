@@ -11,8 +11,22 @@ import pytest
 
 from producers.laser_session import laser_session
 from producers.teach import teach_session
-from schemas import (CameraCalibration, CollarBox, Event, FrameTransform, GraspPoint, LaserButton, LaserSample,
-                     LeapFrame, LeapGesture, ObjectTruth, RawImage, ShirtTruth, TrialStart, topics)
+from schemas import (
+    CameraCalibration,
+    CollarBox,
+    Event,
+    FrameTransform,
+    GraspPoint,
+    LaserButton,
+    LaserSample,
+    LeapFrame,
+    LeapGesture,
+    ObjectTruth,
+    RawImage,
+    ShirtTruth,
+    TrialStart,
+    topics,
+)
 from tests.producers_support import centre_proposer, digest
 
 Events = list[tuple[str, Event]]

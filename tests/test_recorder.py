@@ -12,14 +12,13 @@ import msgspec
 import zenoh
 
 from eventlog import __version__
-from eventlog.bus import EventPublisher
-from eventlog.codec import encode
-from eventlog.log_reader import LogReader
-from eventlog.recorder import RECORDING_METADATA, Recorder, TopicStats
-from eventlog.scenario import wait_until_connected
+from eventlog.bus.recorder import RECORDING_METADATA, Recorder, TopicStats
+from eventlog.bus.session import EventPublisher
+from eventlog.files.codec import encode
+from eventlog.files.reader import LogReader
+from eventlog.runtime.recording import wait_until_connected
 from schemas import Header, InvalidMessage, LaserSample, RawImage, topics
-
-from .log_support import START_NS, laser, stream
+from tests.log_support import START_NS, laser, stream
 
 ROOT = Path(__file__).resolve().parent.parent
 

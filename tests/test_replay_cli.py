@@ -6,13 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from eventlog.log_reader import LogReader
-from eventlog.log_writer import LogWriter
-from eventlog.scenario import record_session
-from eventlog.scenarios import ScenarioArgs, scenario_events
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
+from eventlog.runtime.recording import record_session
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 from schemas import Header, TrialStart, topics
-
-from .log_support import laser
+from tests.log_support import laser
 
 
 def record(path: Path, seed: int) -> Path:

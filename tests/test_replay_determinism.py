@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from eventlog.log_reader import LogReader
-from eventlog.replay import PROVENANCE, replay_file
-from eventlog.scenario import record_session
-from eventlog.scenarios import ScenarioArgs, scenario_events
-from eventlog.consumer_setup import specs_for
+from eventlog.files.reader import LogReader
+from eventlog.runtime.consumer_specs import specs_for
+from eventlog.runtime.recording import record_session
+from eventlog.runtime.replay import PROVENANCE, replay_file
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 
 ARGS = ScenarioArgs("teach", seed=11, trials=2, frames_per_trial=1)
 

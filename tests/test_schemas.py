@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
 
-from eventlog.codec import decode, encode
-from eventlog.log_writer import LogWriter
+from eventlog.files.codec import decode, encode
+from eventlog.files.writer import LogWriter
 from schemas import SCHEMAS, json_schema
 
 INT64_MIN, UINT64_MAX = -(2**63), 2**64 - 1

@@ -10,12 +10,11 @@ import numpy as np
 import pytest
 
 from consumers import ConsumerGraph
-from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation,
-                             VarGrasp)
+from consumers.teach import BaselineGrasp, GraspFeatureExtractor, LapelScorer, TeachEvaluator, Teleoperation, VarGrasp
 from consumers.teach.camera import InputError, depth_metres
 from consumers.teach.lapel_model import ModelError, decode_lapel_model
-from eventlog.log_reader import LogReader
-from eventlog.log_writer import LogWriter
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from schemas import Header, RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
 from tests.conftest import CliResult

@@ -3,20 +3,51 @@
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import pytest
 
 from consumers import ConsumerGraph
-from consumers.teach import (BaselineGrasp, GraspFeatureExtractor, LapelScorer, Proposer, TeachEvaluator,
-                             Teleoperation, VarGrasp)
+from consumers.teach import (
+    BaselineGrasp,
+    GraspFeatureExtractor,
+    LapelScorer,
+    Proposer,
+    TeachEvaluator,
+    Teleoperation,
+    VarGrasp,
+)
 from consumers.teach.finddd import FindddParams
 from consumers.teach.lapel import score_map
 from consumers.teach.lapel_model import decode_lapel_model, train_lapel_model
 from consumers.teach.training import LabelParams, training_samples
-from schemas import (CameraCalibration, CollarBox, Event, FrameTransform, GraspPoint, Header, LeapFrame, LeapGesture,
-                     Pose, Quaternion, RawImage, ShirtTruth, TrialStart, Vector3, topics)
-from schemas.teach import (BASELINE_GRASP, GRASP_FEATURES, LAPEL_SCORES, TEACH_COMMAND, TEACH_EVALUATION, USER_GRASP,
-                           VAR_GRASP, VAR_MODEL)
+from schemas import (
+    CameraCalibration,
+    CollarBox,
+    Event,
+    FrameTransform,
+    GraspPoint,
+    Header,
+    LeapFrame,
+    LeapGesture,
+    Pose,
+    Quaternion,
+    RawImage,
+    ShirtTruth,
+    TrialStart,
+    Vector3,
+    topics,
+)
+from schemas.teach import (
+    BASELINE_GRASP,
+    GRASP_FEATURES,
+    LAPEL_SCORES,
+    TEACH_COMMAND,
+    TEACH_EVALUATION,
+    USER_GRASP,
+    VAR_GRASP,
+    VAR_MODEL,
+)
 
 FX, CX, CY, W, H = 580.0, 319.5, 239.5, 640, 480
 CAMERA_HEIGHT = 0.9

@@ -7,8 +7,14 @@ import pytest
 
 from consumers.teach.camera import Intrinsics
 from consumers.teach.collar import collar_descriptors, fuse_depth
-from consumers.teach.finddd import (FindddParams, descriptors_from_votes, finddd, hemisphere_bins, soft_votes,
-                                    surface_normals)
+from consumers.teach.finddd import (
+    FindddParams,
+    descriptors_from_votes,
+    finddd,
+    hemisphere_bins,
+    soft_votes,
+    surface_normals,
+)
 
 INTR = Intrinsics(fx=525.0, fy=525.0, cx=79.5, cy=59.5, width=160, height=120)
 

@@ -7,8 +7,20 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from consumers.teach import BaselineGrasp, LapelScorer, Teleoperation
-from schemas import (CameraCalibration, CollarBox, FrameTransform, GraspPoint, Header, LeapFrame, LeapGesture,
-                     Quaternion, RawImage, TrialStart, Vector3, topics)
+from schemas import (
+    CameraCalibration,
+    CollarBox,
+    FrameTransform,
+    GraspPoint,
+    Header,
+    LeapFrame,
+    LeapGesture,
+    Quaternion,
+    RawImage,
+    TrialStart,
+    Vector3,
+    topics,
+)
 from schemas.teach import BASELINE_GRASP
 from tests.test_teach_chain import chain, model, run, session  # noqa: F401
 

@@ -9,8 +9,8 @@ import pytest
 
 from consumers.teach.lapel_model import decode_lapel_model, model_sha256
 from eventlog.errors import EventlogError
-from eventlog.log_writer import LogWriter
-from eventlog.train import train_finddd
+from eventlog.experiments.train import train_finddd
+from eventlog.files.writer import LogWriter
 from schemas import ShirtTruth, TrialStart
 from tests.test_teach_chain import session
 

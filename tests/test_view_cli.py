@@ -11,7 +11,6 @@ import pytest
 from rerun.chunk import RrdReader
 
 from eventlog.cli import main
-
 from tests.view_logs import write_session
 
 

@@ -10,12 +10,23 @@ import pytest
 from rerun.chunk import ChunkStore, RrdReader
 
 from eventlog.errors import EventlogError
-from eventlog.log_writer import LogWriter
+from eventlog.files.writer import LogWriter
 from eventlog.view import convert
 from eventlog.view.laser import inlier_mask
 from schemas import RawImage, topics
-from tests.view_logs import (DEPTH_FRAMES, FOREIGN_TOPIC, HEIGHT, LEAP_FRAMES, SAMPLES, TRIALS, UNKNOWN_TOPIC, WIDTH,
-                             drag, header, write_session)
+from tests.view_logs import (
+    DEPTH_FRAMES,
+    FOREIGN_TOPIC,
+    HEIGHT,
+    LEAP_FRAMES,
+    SAMPLES,
+    TRIALS,
+    UNKNOWN_TOPIC,
+    WIDTH,
+    drag,
+    header,
+    write_session,
+)
 
 
 @pytest.fixture(scope="module")

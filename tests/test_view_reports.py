@@ -5,11 +5,19 @@ from __future__ import annotations
 import pytest
 from rerun.chunk import ChunkStore, RrdReader
 
-from eventlog.log_writer import LogWriter
+from eventlog.files.writer import LogWriter
 from eventlog.view import convert
 from schemas import LaserEvaluation, LaserGraspResult, ObjectSuccess, topics
-from schemas.teach import (TEACH_EVALUATION, VAR_MODEL, SourceSummary, SplitStatistics, TeachEvaluation, TeachSkip,
-                           VarModel, skipped_topic)
+from schemas.teach import (
+    TEACH_EVALUATION,
+    VAR_MODEL,
+    SourceSummary,
+    SplitStatistics,
+    TeachEvaluation,
+    TeachSkip,
+    VarModel,
+    skipped_topic,
+)
 from tests.view_logs import header
 
 

@@ -11,7 +11,7 @@ from rerun.chunk import ChunkStore, RrdReader
 
 from consumers.robots.execution import NAMES, ROBOT_FRAME
 from consumers.robots.manipulator import ARM_FORWARD, PLATFORM_HALF, SPEC
-from eventlog.log_writer import LogWriter
+from eventlog.files.writer import LogWriter
 from eventlog.view import convert
 from schemas import JointState, Pose, RobotCommand, Vector3, topics
 from tests.view_logs import header

@@ -9,8 +9,8 @@ import pytest
 from rerun.chunk import ChunkStore, RrdReader
 
 from consumers.teach.camera import Rigid
-from eventlog.log_reader import LogReader
-from eventlog.log_writer import LogWriter
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from eventlog.view import convert
 from producers.teach import teach_session
 from schemas import GraspPoint, Header, ShirtTruth, Vector3, topics

@@ -7,10 +7,32 @@ from pathlib import Path
 
 import numpy as np
 
-from eventlog.log_writer import LogWriter, session_metadata
-from schemas import (CameraCalibration, CollarBox, DragPoints, FrameTransform, GraspPoint, Header, InvalidMessage,
-                     JointState, LaserButton, LaserGrasp, LaserSample, LeapFrame, LeapGesture, ObjectTruth, Pose,
-                     PoseInFrame, Quaternion, RawImage, RobotCommand, ShirtTruth, TrialStart, Vector3, topics)
+from eventlog.files.writer import LogWriter, session_metadata
+from schemas import (
+    CameraCalibration,
+    CollarBox,
+    DragPoints,
+    FrameTransform,
+    GraspPoint,
+    Header,
+    InvalidMessage,
+    JointState,
+    LaserButton,
+    LaserGrasp,
+    LaserSample,
+    LeapFrame,
+    LeapGesture,
+    ObjectTruth,
+    Pose,
+    PoseInFrame,
+    Quaternion,
+    RawImage,
+    RobotCommand,
+    ShirtTruth,
+    TrialStart,
+    Vector3,
+    topics,
+)
 from schemas.teach import GRASP_FEATURES, LAPEL_SCORES, USER_GRASP, GraspFeatures, LapelScores, ScoreMaximum
 
 WIDTH, HEIGHT = 64, 48

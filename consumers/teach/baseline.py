@@ -72,7 +72,7 @@ class Proposer:
     Calling it with the trial's events so far (calibration, pose, depth, collar box, in stream
     order) returns the baseline grasp, or None when the chain could not place one; every call
     builds fresh consumers. Not to be confused with ``producers.teach.Proposer``, the simulator's
-    type of any ``propose(events) -> GraspPoint`` function, which ``eventlog/scenarios.py`` builds
+    type of any ``propose(events) -> GraspPoint`` function, which ``eventlog/runtime/scenarios.py`` builds
     from this class.
     """
 

@@ -17,9 +17,24 @@ import msgspec
 import numpy as np
 
 from schemas import CollarBox, Event, GraspPoint, Header, ShirtTruth, TrialStart, topics
-from schemas.teach import (BASELINE_GRASP, GRASP_FEATURES, LAPEL_SCORES, TEACH_EVALUATION, USER_GRASP, VAR_GRASP,
-                           VAR_MODEL, GraspError, GraspFeatures, LapelScores, SourceSummary, SplitStatistics,
-                           TeachEvaluation, TeachSkip, VarModel, skipped_topic)
+from schemas.teach import (
+    BASELINE_GRASP,
+    GRASP_FEATURES,
+    LAPEL_SCORES,
+    TEACH_EVALUATION,
+    USER_GRASP,
+    VAR_GRASP,
+    VAR_MODEL,
+    GraspError,
+    GraspFeatures,
+    LapelScores,
+    SourceSummary,
+    SplitStatistics,
+    TeachEvaluation,
+    TeachSkip,
+    VarModel,
+    skipped_topic,
+)
 
 from ..base import Output
 from .camera import vector, wrap_half_turn

@@ -18,8 +18,18 @@ from typing import Annotated, Literal
 import msgspec
 import numpy as np
 
-from schemas import (Event, FrameTransform, GraspPoint, LeapFrame, LeapGesture, Pose, Quaternion, RobotCommand,
-                     TrialStart, topics)
+from schemas import (
+    Event,
+    FrameTransform,
+    GraspPoint,
+    LeapFrame,
+    LeapGesture,
+    Pose,
+    Quaternion,
+    RobotCommand,
+    TrialStart,
+    topics,
+)
 from schemas.teach import BASELINE_GRASP, TEACH_COMMAND, USER_GRASP
 
 from ..base import Output

@@ -22,12 +22,12 @@ import numpy as np
 
 from schemas import Event, RawImage, ShirtTruth, TrialStart, topics
 
+from ..seeding import seeded_rng
 from .camera import InputError, Intrinsics, Rigid, depth_metres, rotation_matrix, vector
 from .camera_state import CAMERA_TOPICS, CameraState
 from .collar import Box, collar_descriptors, fuse_depth
 from .finddd import FindddParams
 from .lapel_model import LapelSample
-from ..seeding import seeded_rng
 
 TRAINING_TOPICS = (topics.TRIAL, *CAMERA_TOPICS, topics.KINECT_DEPTH, topics.TRUTH_SHIRT)
 

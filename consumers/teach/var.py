@@ -13,8 +13,8 @@ from schemas import CollarBox, Event, GraspPoint, Header, TrialStart, topics
 from schemas.teach import GRASP_FEATURES, USER_GRASP, VAR_GRASP, VAR_MODEL, GraspFeatures, VarModel
 
 from ..base import Output
-from .camera_state import CAMERA_TOPICS, CameraState
 from ..seeding import seeded_rng
+from .camera_state import CAMERA_TOPICS, CameraState
 from .skips import TeachConsumer
 
 

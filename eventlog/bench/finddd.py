@@ -14,9 +14,8 @@ import numpy as np
 from consumers.teach.camera import Intrinsics, depth_metres
 from consumers.teach.collar import collar_descriptors
 from consumers.teach.finddd import FindddParams, finddd
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 from schemas import CameraCalibration, CollarBox, RawImage, topics
-
-from ..scenarios import ScenarioArgs, scenario_events
 
 
 def _frame() -> tuple[np.ndarray, Intrinsics, tuple[int, int, int, int]]:

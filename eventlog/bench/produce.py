@@ -15,13 +15,12 @@ from typing import Any
 import numpy as np
 import pybullet as pb
 
+from eventlog.runtime.recording import record_session
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 from producers import kinect
 from producers.scenes.objects import build_table
 from producers.scenes.shirt import build_shirt, sample_shirt, shirt_surface
 from producers.teach import TABLE_SIZE
-
-from ..scenario import record_session
-from ..scenarios import ScenarioArgs, scenario_events
 
 
 def _simulated_rate(args: ScenarioArgs) -> dict[str, float]:

@@ -23,15 +23,14 @@ from typing import Any
 import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
+from eventlog.bench import throughput
+from eventlog.bus.session import EventPublisher, free_endpoint, open_session
+from eventlog.errors import EventlogError
+from eventlog.files.codec import encode
+from eventlog.files.reader import LogReader, ends_with_magic
+from eventlog.files.writer import CHUNK_BYTES, _schema_bytes
+from eventlog.runtime.recording import FlowControl, wait_until_connected
 from schemas import Event, Header, LaserSample, RawImage, topics
-
-from ..bus import EventPublisher, free_endpoint, open_session
-from ..codec import encode
-from ..errors import EventlogError
-from ..log_reader import LogReader, ends_with_magic
-from ..log_writer import CHUNK_BYTES, _schema_bytes
-from ..scenario import FlowControl, wait_until_connected
-from . import throughput
 
 GOALS = {"small_events": 0.3, "depth_frames": 0.7}
 """Recorder throughput over plain mcap.Writer throughput each workload should reach."""

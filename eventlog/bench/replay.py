@@ -14,11 +14,11 @@ from typing import Any
 
 from mcap.reader import make_reader
 
-from ..consumer_setup import specs_for
-from ..log_reader import LogReader
-from ..replay import replay_file
-from ..scenario import record_session
-from ..scenarios import ScenarioArgs, scenario_events
+from eventlog.files.reader import LogReader
+from eventlog.runtime.consumer_specs import specs_for
+from eventlog.runtime.recording import record_session
+from eventlog.runtime.replay import replay_file
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 
 SCENARIOS = {
     "teach": ScenarioArgs("teach", seed=1, trials=10),

@@ -23,13 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eventlog.bench.record import depth_surface, kinect_depth
+from eventlog.bus.session import EventPublisher, open_session
+from eventlog.files.codec import encode
+from eventlog.runtime.recording import wait_until_connected
 from producers import kinect, laser, leap
 from schemas import Header, LaserSample, LeapFrame, RawImage, topics
-
-from ..bus import EventPublisher, open_session
-from ..codec import encode
-from ..scenario import wait_until_connected
-from .record import depth_surface, kinect_depth
 
 DEPTH_POOL = 8
 """Distinct depth frames cycled through (each with its own noise)."""

@@ -25,13 +25,13 @@ from typing import Any
 import numpy as np
 import psutil
 
-from ..bus import free_endpoint
-from ..errors import EventlogError
-from ..info import json_values
-from ..log_reader import LogReader
-from ..recorder import RECORDER_METADATA, RECORDING_METADATA
-from .record import recorder_command
-from .sensors import SENSOR_SET
+from eventlog.bench.record import recorder_command
+from eventlog.bench.sensors import SENSOR_SET
+from eventlog.bus.recorder import RECORDER_METADATA, RECORDING_METADATA
+from eventlog.bus.session import free_endpoint
+from eventlog.errors import EventlogError
+from eventlog.files.info import json_values
+from eventlog.files.reader import LogReader
 
 FLAT_MIB = 16.0
 """Resident growth over the steady part below which memory counts as flat."""

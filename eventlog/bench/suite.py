@@ -13,7 +13,7 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .record import recorder_command
+from eventlog.bench.record import recorder_command
 
 SHARED_KEYS = ("bench", "machine", "versions")
 

@@ -7,10 +7,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..scenario import record_session
-from ..scenarios import scenario_events
-from ..view import convert
-from .replay import SCENARIOS, bench_file
+from eventlog.bench.replay import SCENARIOS, bench_file
+from eventlog.runtime.recording import record_session
+from eventlog.runtime.scenarios import scenario_events
+from eventlog.view import convert
 
 
 def run(runs: int = 3) -> dict[str, Any]:

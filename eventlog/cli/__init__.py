@@ -5,14 +5,16 @@ from __future__ import annotations
 import os
 import sys
 
-from ..errors import EventlogError
 # Importing the verb modules registers their commands, listed by --help in this order.
-from . import log_verbs  # noqa: F401, I001
-from . import derive_verbs  # noqa: F401
-from . import experiment_verbs  # noqa: F401
-from . import golden_verbs  # noqa: F401
-from . import bench_verbs  # noqa: F401
-from .options import app
+from eventlog.cli import (
+    bench_verbs,  # noqa: F401
+    derive_verbs,  # noqa: F401
+    experiment_verbs,  # noqa: F401
+    golden_verbs,  # noqa: F401
+    log_verbs,  # noqa: F401, I001
+)
+from eventlog.cli.options import app
+from eventlog.errors import EventlogError
 
 __all__ = ["app", "main"]
 

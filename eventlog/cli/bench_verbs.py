@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from .options import app, at_least
+from eventlog.cli.options import app, at_least
 
 Runs = Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")]
 
@@ -22,8 +22,8 @@ def bench_record(
     seed: Annotated[int, typer.Option(help="Seed of the synthetic payloads.")] = 0,
 ) -> None:
     """Recording throughput over zenoh loopback beside writing the same payloads with mcap.Writer."""
-    from ..bench import print_report
-    from ..bench.record import run
+    from eventlog.bench import print_report
+    from eventlog.bench.record import run
 
     for name, value in (("--small", small), ("--frames", frames), ("--repeat", repeat)):
         at_least(name, value, 1)
@@ -33,8 +33,8 @@ def bench_record(
 @bench_app.command("replay")
 def bench_replay(runs: Runs = 3) -> None:
     """Replay speed of a teach and a laser recording through all consumers, and typed vs bare reading."""
-    from ..bench import print_report
-    from ..bench.replay import run
+    from eventlog.bench import print_report
+    from eventlog.bench.replay import run
 
     at_least("--runs", runs, 1)
     print_report("replay", run(runs))
@@ -43,8 +43,8 @@ def bench_replay(runs: Runs = 3) -> None:
 @bench_app.command("view")
 def bench_view(runs: Runs = 3) -> None:
     """Seconds to convert a teach recording into a rerun .rrd, beside its replay time."""
-    from ..bench import print_report
-    from ..bench.view import run
+    from eventlog.bench import print_report
+    from eventlog.bench.view import run
 
     at_least("--runs", runs, 1)
     print_report("view", run(runs))
@@ -53,8 +53,8 @@ def bench_view(runs: Runs = 3) -> None:
 @bench_app.command("produce")
 def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorded over zenoh.")] = 50) -> None:
     """Simulated seconds per wall second of each scenario, the 50-trial teach recording, depth costs."""
-    from ..bench import print_report
-    from ..bench.produce import run
+    from eventlog.bench import print_report
+    from eventlog.bench.produce import run
 
     at_least("--trials", trials, 1)
     print_report("produce", run(trials))
@@ -63,8 +63,8 @@ def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorde
 @bench_app.command("finddd")
 def bench_finddd(runs: Runs = 5) -> None:
     """FINDDD descriptors: ms per dense 640x480 frame and per collar box."""
-    from ..bench import print_report
-    from ..bench.finddd import run
+    from eventlog.bench import print_report
+    from eventlog.bench.finddd import run
 
     at_least("--runs", runs, 1)
     print_report("finddd", run(runs))
@@ -76,8 +76,8 @@ def bench_soak(
     seed: Annotated[int, typer.Option(help="Seed of the synthetic sensor events.")] = 0,
 ) -> None:
     """The sensor set at real rates into a recorder process: drops, memory over time, write latency."""
-    from ..bench import print_report
-    from ..bench.soak import run
+    from eventlog.bench import print_report
+    from eventlog.bench.soak import run
 
     print_report("soak", run(minutes, seed))
 
@@ -87,8 +87,8 @@ def bench_all(
     soak_minutes: Annotated[float, typer.Option(help="Minutes of the soak in this run.")] = 0.5,
 ) -> None:
     """Every registered bench, each in a process of its own with its defaults (a short soak), in one JSON."""
-    from ..bench import print_report
-    from ..bench.suite import run_all
+    from eventlog.bench import print_report
+    from eventlog.bench.suite import run_all
 
     names = [c.name or c.callback.__name__ for c in bench_app.registered_commands if c.name != "all"]
     report = run_all(names, {"soak": ["--minutes", str(soak_minutes)]})

@@ -5,14 +5,14 @@ from __future__ import annotations
 import json
 import threading
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 from rich.table import Table
 
-from ..console import err, out
-from ..errors import EventlogError
-from .options import Connect, ConsumersOpt, Listen, SetOpt, app, at_least, open_peer, stop_on_signals
+from eventlog.cli.console import err, out
+from eventlog.cli.options import Connect, ConsumersOpt, Listen, SetOpt, app, at_least, open_peer, stop_on_signals
+from eventlog.errors import EventlogError
 
 
 @app.command()
@@ -25,10 +25,10 @@ def replay(
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")] = False,
 ) -> None:
     """Rebuild every derived result of recordings through the consumer graph into results MCAP files."""
-    from ..consumer_setup import parse_settings, specs_for
-    from ..log_reader import LogReader
-    from ..progress import event_progress
-    from ..replay import check_inputs_agree, output_paths, replay_many
+    from eventlog.cli.progress import event_progress
+    from eventlog.files.reader import LogReader
+    from eventlog.runtime.consumer_specs import parse_settings, specs_for
+    from eventlog.runtime.replay import check_inputs_agree, output_paths, replay_many
 
     at_least("--jobs", jobs, 1)
     check_inputs_agree(inputs)
@@ -47,18 +47,17 @@ def replay(
 
 @app.command()
 def run(
-    consumers: Annotated[Optional[str], typer.Option("--consumers", help="Comma-separated consumer names "
+    consumers: Annotated[str | None, typer.Option("--consumers", help="Comma-separated consumer names "
                                                       "(default: all).")] = None,
     settings: SetOpt = None,
     listen: Listen = [],
     connect: Connect = [],
-    duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
+    duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
 ) -> None:
     """Run consumers live: subscribe to their inputs on zenoh and publish their outputs back."""
     from consumers import CONSUMERS
-
-    from ..consumer_setup import parse_settings, specs_for
-    from ..live import run_live
+    from eventlog.runtime.consumer_specs import parse_settings, specs_for
+    from eventlog.runtime.live import run_live
 
     specs = specs_for(consumers.split(",") if consumers else sorted(CONSUMERS), parse_settings(settings or []))
     stop = stop_on_signals()
@@ -80,13 +79,13 @@ def run(
 def diff(
     a: Annotated[Path, typer.Argument(help="First log or results file.")],
     b: Annotated[Path, typer.Argument(help="Second log or results file.")],
-    topics: Annotated[Optional[list[str]], typer.Option("--topics", help="Only these topics.")] = None,
+    topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics.")] = None,
     rtol: Annotated[float, typer.Option(help="Relative tolerance for numbers.")] = 0.0,
     atol: Annotated[float, typer.Option(help="Absolute tolerance for numbers.")] = 0.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Compare two files topic by topic. Exit 0 = same within tolerance, 1 = different, 2 = error."""
-    from ..diff import Tolerance, diff_logs, to_json
+    from eventlog.runtime.diff import Tolerance, diff_logs, to_json
 
     at_least("--rtol", rtol, 0)
     at_least("--atol", atol, 0)
@@ -104,15 +103,15 @@ def diff(
 @app.command()
 def view(
     files: Annotated[list[Path], typer.Argument(help="Recordings and results files to show together.")],
-    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="The .rrd to write (default: beside "
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="The .rrd to write (default: beside "
                                                    "the first file).")] = None,
     spawn: Annotated[bool, typer.Option("--spawn", help="Open the rerun viewer on the written file.")] = False,
-    topics: Annotated[Optional[list[str]], typer.Option("--topics", help="Only these topics (names or shell "
+    topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics (names or shell "
                                                         "patterns, repeatable).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
 ) -> None:
     """Turn recordings and results into one rerun recording on the simulated-time timeline."""
-    from ..view.command import view as view_files
+    from eventlog.view.command import view as view_files
 
     view_files(files, output, topics, spawn=spawn, force=force)
 

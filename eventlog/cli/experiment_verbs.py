@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
-from ..console import out
-from ..train import train_app
-from .options import app
+from eventlog.cli.console import out
+from eventlog.cli.options import app
+from eventlog.experiments.train import train_app
 
 app.add_typer(train_app, name="train")
 experiment_app = typer.Typer(no_args_is_help=True, help="The papers' experiments, end to end.")
@@ -21,12 +21,12 @@ def experiment_teach(
     trials: Annotated[int, typer.Option(help="Trials (the paper has 50).")] = 50,
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     buttons: Annotated[int, typer.Option(help="Shirt buttons closed, 1 or 2.")] = 2,
-    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
     """Teaching grasps: record, replay, and print baseline vs VAR beside the paper's tables."""
-    from ..experiment import output_directory
-    from ..experiment_teach import run as run_teach
+    from eventlog.experiments.run import output_directory
+    from eventlog.experiments.teach import run as run_teach
 
     directory = output_directory(output, f"teach-experiment-seed{seed}-b{buttons}", force=force)
     run_teach(trials, seed, buttons, directory)
@@ -37,12 +37,12 @@ def experiment_teach(
 def experiment_laser(
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
-    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Output directory.")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
     """Laser one-drag: record, replay, and print per-object grasp success beside the paper's."""
-    from ..experiment import output_directory
-    from ..experiment_laser import run as run_laser
+    from eventlog.experiments.laser import run as run_laser
+    from eventlog.experiments.run import output_directory
 
     directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}", force=force)
     run_laser(seed, users, directory)
@@ -58,7 +58,7 @@ def demo(
 
     Each run writes its directory afresh (default ./eventlog-demo).
     """
-    from ..demo import run as run_demo
-    from ..experiment import output_directory
+    from eventlog.experiments.demo import run as run_demo
+    from eventlog.experiments.run import output_directory
 
     run_demo(output_directory(output, str(output), force=True), seed)

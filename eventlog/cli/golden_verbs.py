@@ -2,26 +2,26 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
-from ..console import out
-from .derive_verbs import print_diff
-from .options import SetOpt, app
+from eventlog.cli.console import out
+from eventlog.cli.derive_verbs import print_diff
+from eventlog.cli.options import SetOpt, app
 
 golden_app = typer.Typer(no_args_is_help=True, help="Golden recordings in recordings/: the CI gate.")
 app.add_typer(golden_app, name="golden")
 
-GoldenNames = Annotated[Optional[list[str]], typer.Argument(help="Golden names (default: all).")]
+GoldenNames = Annotated[list[str] | None, typer.Argument(help="Golden names (default: all).")]
 
 
 @golden_app.command("check")
 def golden_check(names: GoldenNames = None, settings: SetOpt = None) -> None:
     """Replay every golden recording and diff it against its expected results (exit 1 on a change)."""
-    from ..consumer_setup import parse_settings
-    from ..diff import to_json
-    from ..goldens import check, load
+    from eventlog.runtime.consumer_specs import parse_settings
+    from eventlog.runtime.diff import to_json
+    from eventlog.runtime.goldens import check, load
 
     changed = []
     for golden in load(names or []):
@@ -44,7 +44,7 @@ def golden_update(
     results_only: Annotated[bool, typer.Option("--results-only", help="Keep the recordings, redo results.")] = False,
 ) -> None:
     """Record the golden sessions again from their seeds and rewrite their expected results."""
-    from ..goldens import load, update
+    from eventlog.runtime.goldens import load, update
 
     for golden in load(names or []):
         update(golden, record=not results_only)

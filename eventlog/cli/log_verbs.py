@@ -5,46 +5,46 @@ from __future__ import annotations
 import json
 import signal
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Optional
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
-from ..bus import KEY_ROOT
-from ..console import err, human_bytes, out
-from ..errors import EventlogError
-from .options import Connect, Listen, app, at_least, open_peer, stop_on_signals
+from eventlog.bus.session import KEY_ROOT
+from eventlog.cli.console import err, human_bytes, out
+from eventlog.cli.options import Connect, Listen, app, at_least, open_peer, stop_on_signals
+from eventlog.errors import EventlogError
 
 if TYPE_CHECKING:
-    from ..scenarios import ScenarioArgs
+    from eventlog.runtime.scenarios import ScenarioArgs
 
 
 @app.command()
 def record(
-    keyexprs: Annotated[Optional[list[str]], typer.Argument(help="Key expressions to record.")] = None,
+    keyexprs: Annotated[list[str] | None, typer.Argument(help="Key expressions to record.")] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="MCAP file to write.")] = Path("session.mcap"),
     listen: Listen = [],
     connect: Connect = [],
-    duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
+    duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
-    scenario: Annotated[Optional[str], typer.Option(help="Run simulated producers: teach or laser.")] = None,
-    trials: Annotated[Optional[int], typer.Option(help="Teach: trials (default 10).")] = None,
+    scenario: Annotated[str | None, typer.Option(help="Run simulated producers: teach or laser.")] = None,
+    trials: Annotated[int | None, typer.Option(help="Teach: trials (default 10).")] = None,
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
-    buttons: Annotated[Optional[int], typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
-    users: Annotated[Optional[int], typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
+    buttons: Annotated[int | None, typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
+    users: Annotated[int | None, typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
 ) -> None:
     """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration.
 
     With --scenario, simulated producers publish the experiment over zenoh into the recorder.
     """
-    from ..output import check_output
-    from ..recorder import Recorder
+    from eventlog.bus.recorder import Recorder
+    from eventlog.files.output import check_output
 
     check_output(output, force=force)
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
     if scenario is not None:
-        from ..scenarios import ScenarioArgs
+        from eventlog.runtime.scenarios import ScenarioArgs
 
         given = {"trials": trials, "buttons": buttons, "users": users}
         record_scenario(ScenarioArgs.from_options(scenario, seed, given), output, realtime)
@@ -63,8 +63,8 @@ def record(
 
 def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None:
     """Run a scenario's producers into a recorder and print what was recorded."""
-    from ..scenario import record_session
-    from ..scenarios import scenario_events
+    from eventlog.runtime.recording import record_session
+    from eventlog.runtime.scenarios import scenario_events
 
     options.check()
     err.print(f"recording scenario {options.scenario} (seed {options.seed}) into {output}")
@@ -94,15 +94,15 @@ def print_recording(output: Path, stats: dict, stopped: dict[str, float] | None 
 def play(
     file: Annotated[Path, typer.Argument(help="MCAP file to publish.")],
     rate: Annotated[float, typer.Option(help="Speed factor; 0 = as fast as possible.")] = 1.0,
-    topics: Annotated[Optional[list[str]], typer.Option("--topics", help="Only these topics.")] = None,
+    topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics.")] = None,
     loop: Annotated[bool, typer.Option("--loop", help="Start again at the end.")] = False,
     start: Annotated[float, typer.Option(help="Skip this many seconds from the start.")] = 0.0,
     listen: Listen = [],
     connect: Connect = [],
 ) -> None:
     """Publish a log back onto zenoh with its recorded timing (like ``ros2 bag play``)."""
-    from ..log_reader import LogReader
-    from ..player import play as play_log
+    from eventlog.bus.player import play as play_log
+    from eventlog.files.reader import LogReader
 
     at_least("--rate", rate, 0)
     at_least("--start", start, 0)
@@ -122,7 +122,7 @@ def info(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Duration, topics with counts and rates, schemas, size, compression, metadata and losses."""
-    from ..info import describe
+    from eventlog.files.info import describe
 
     d = describe(file)
     if as_json:
@@ -155,7 +155,7 @@ def recover(
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
 ) -> None:
     """Rewrite a cut file (writer killed) keeping every complete message."""
-    from ..recover import recover as recover_log
+    from eventlog.files.recover import recover as recover_log
 
     r = recover_log(file, output, force=force)
     out.print(f"recovered {r.messages} messages on {r.topics} topics, {r.metadata} metadata, "

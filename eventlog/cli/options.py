@@ -4,22 +4,22 @@ from __future__ import annotations
 
 import signal
 import threading
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 import zenoh
 
-from ..bus import DEFAULT_LISTEN, open_session
-from ..errors import EventlogError
+from eventlog.bus.session import DEFAULT_LISTEN, open_session
+from eventlog.errors import EventlogError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Record, replay, diff and view robot grasping experiments.")
 
 Listen = Annotated[list[str], typer.Option("--listen", help="zenoh endpoint to listen on (repeatable).")]
 Connect = Annotated[list[str], typer.Option("--connect", help="zenoh endpoint to connect to (repeatable).")]
-ConsumersOpt = Annotated[Optional[str], typer.Option("--consumers", help="Comma-separated consumer names "
+ConsumersOpt = Annotated[str | None, typer.Option("--consumers", help="Comma-separated consumer names "
                                                     "(default: all that the input feeds).")]
-SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="consumer.param=value (repeatable).")]
+SetOpt = Annotated[list[str] | None, typer.Option("--set", help="consumer.param=value (repeatable).")]
 
 
 def open_peer(listen: list[str], connect: list[str], *, listens: bool) -> zenoh.Session:

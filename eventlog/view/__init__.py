@@ -1,5 +1,5 @@
 """``eventlog view``: recordings and results files as one rerun recording (see ``convert``)."""
 
-from .convert import ViewStats, convert
+from eventlog.view.convert import ViewStats, convert
 
 __all__ = ["ViewStats", "convert"]

@@ -6,8 +6,8 @@ from collections.abc import Iterable
 
 import rerun.blueprint as rrb
 
-from .columns import SIM_TIME
-from .scene import IMAGE, LOG, PLOTS, REPORTS, WORLD
+from eventlog.view.columns import SIM_TIME
+from eventlog.view.scene import IMAGE, LOG, PLOTS, REPORTS, WORLD
 
 
 def _roots(entities: Iterable[str], prefix: str, depth: int) -> list[str]:

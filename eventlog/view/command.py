@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..console import err, human_bytes, out
-from .convert import ViewStats, convert
-from .viewer import open_viewer
+from eventlog.cli.console import err, human_bytes, out
+from eventlog.view.convert import ViewStats, convert
+from eventlog.view.viewer import open_viewer
 
 
 def default_output(files: Sequence[Path]) -> Path:

@@ -19,17 +19,16 @@ from pathlib import Path
 
 import rerun as rr
 
+from eventlog.cli.progress import event_progress
+from eventlog.errors import EventlogError
+from eventlog.files.codec import decode
+from eventlog.files.output import atomic_output
+from eventlog.files.reader import LogMessage, LogReader
+from eventlog.view import frames, kinect, laser, leap, robot, teach, text, truth  # noqa: F401  (they register handlers)  # noqa: F401  (they register handlers)
+from eventlog.view.blueprint import blueprint
+from eventlog.view.registry import HANDLERS
+from eventlog.view.scene import Scene
 from schemas import Event, TrialStart
-
-from ..codec import decode
-from ..errors import EventlogError
-from ..log_reader import LogMessage, LogReader
-from ..output import atomic_output
-from ..progress import event_progress
-from . import frames, kinect, laser, leap, robot, teach, text, truth  # noqa: F401  (they register handlers)
-from .blueprint import blueprint
-from .registry import HANDLERS
-from .scene import Scene
 
 APPLICATION_ID = "eventlog"
 PROGRESS_EVERY = 256

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import rerun as rr
 
+from eventlog.files.reader import LogMessage
+from eventlog.view.registry import shows
+from eventlog.view.scene import WORLD, Scene, entity_path
 from schemas import FrameTransform, Pose, PoseInFrame, Quaternion, Vector3, topics
-
-from ..log_reader import LogMessage
-from .registry import shows
-from .scene import WORLD, Scene, entity_path
 
 KINECT = f"{WORLD}/kinect"
 LEAP = f"{WORLD}/leap"

@@ -6,12 +6,11 @@ import numpy as np
 import rerun as rr
 
 from consumers.teach.camera import Intrinsics
+from eventlog.files.reader import LogMessage
+from eventlog.view.frames import KINECT
+from eventlog.view.registry import shows
+from eventlog.view.scene import IMAGE, Scene, entity_path
 from schemas import CameraCalibration, CollarBox, RawImage, topics
-
-from ..log_reader import LogMessage
-from .frames import KINECT
-from .registry import shows
-from .scene import IMAGE, Scene, entity_path
 
 DEPTH = f"{IMAGE}/depth"
 COLLAR_BOX = f"{IMAGE}/collar_box"

@@ -11,13 +11,12 @@ import rerun as rr
 
 from consumers.teach.lowpass import CausalLowPass
 from consumers.teach.teleop import TeleopParams
+from eventlog.files.reader import LogMessage
+from eventlog.view.frames import LEAP
+from eventlog.view.registry import shows
+from eventlog.view.scene import PLOTS, Scene
+from eventlog.view.trajectory import Trajectory
 from schemas import LeapFrame, LeapGesture
-
-from ..log_reader import LogMessage
-from .frames import LEAP
-from .registry import shows
-from .scene import PLOTS, Scene
-from .trajectory import Trajectory
 
 PALM = f"{LEAP}/palm"
 RAW_TRAJECTORY = f"{LEAP}/trajectory/raw"

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from ..log_reader import LogMessage
-from .scene import Scene
+from eventlog.files.reader import LogMessage
+from eventlog.view.scene import Scene
 
 Handler = Callable[[Scene, LogMessage, Any], None]
 """Shows one decoded event (third argument) of a message in the scene."""

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import rerun as rr
 
+from eventlog.files.reader import LogMessage
+from eventlog.view.frames import AXIS_LENGTH, Frames
+from eventlog.view.registry import shows
+from eventlog.view.robot_model import BUILDERS, RobotBody
+from eventlog.view.scene import LOG, PLOTS, WORLD, Scene, entity_path
+from eventlog.view.trajectory import Trajectory
 from schemas import JointState, RobotCommand
-
-from ..log_reader import LogMessage
-from .frames import AXIS_LENGTH, Frames
-from .robot_model import BUILDERS, RobotBody
-from .registry import shows
-from .scene import LOG, PLOTS, WORLD, Scene, entity_path
-from .trajectory import Trajectory
 
 ROBOTS = f"{WORLD}/robots"
 TARGET_COLOR = (60, 160, 255)

@@ -14,14 +14,14 @@ import numpy as np
 import pybullet as pb
 import rerun as rr
 
-from consumers.robots.arm import Arm
 from consumers.laser.transforms import quaternion
+from consumers.robots.arm import Arm
 from consumers.robots.execution import BASE_JOINT_NAMES, ROBOT_FRAME
 from consumers.robots.manipulator import MobileManipulator, robot_frame
 from consumers.robots.panda import Panda
+from consumers.robots.sim import connect, disconnect
 from consumers.robots.teach_arm import ROBOT as TEACH_ROBOT
 from consumers.robots.teach_arm import TeachArmParams
-from consumers.robots.sim import connect, disconnect
 
 TEACH_ARM_BASE = TeachArmParams().base
 """Where the teach arm stands (its consumer's default), in the world."""

@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 import numpy as np
 import rerun as rr
 
-from .columns import SIM_TIME, TRIAL, Columns, point_columns, scalar_columns, transform_columns
+from eventlog.view.columns import SIM_TIME, TRIAL, Columns, point_columns, scalar_columns, transform_columns
 
 WORLD = "world"
 IMAGE = "world/kinect/image"

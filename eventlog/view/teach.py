@@ -9,15 +9,14 @@ import rerun as rr
 from matplotlib import colormaps
 
 from consumers.teach.camera import Rigid
+from eventlog.files.reader import LogMessage
+from eventlog.view.frames import KINECT, Frames
+from eventlog.view.kinect import KinectState
+from eventlog.view.registry import shows
+from eventlog.view.scene import IMAGE, LOG, REPORTS, WORLD, Scene, entity_path
+from eventlog.view.text import topic_log
 from schemas import GraspPoint, topics
 from schemas.teach import GraspFeatures, LapelScores, TeachEvaluation, TeachSkip, VarModel
-
-from ..log_reader import LogMessage
-from .frames import KINECT, Frames
-from .kinect import KinectState
-from .registry import shows
-from .scene import IMAGE, LOG, REPORTS, WORLD, Scene, entity_path
-from .text import topic_log
 
 SCORES = f"{IMAGE}/lapel_scores"
 MAXIMA_2D = f"{IMAGE}/maxima"

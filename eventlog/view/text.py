@@ -5,12 +5,11 @@ from __future__ import annotations
 import rerun as rr
 from mcap.records import Metadata
 
+from eventlog.cli.console import human_bytes
+from eventlog.files.reader import LogMessage
+from eventlog.view.registry import shows
+from eventlog.view.scene import LOG, REPORTS, Scene, entity_path
 from schemas import InvalidMessage, TrialStart
-
-from ..console import human_bytes
-from ..log_reader import LogMessage
-from .registry import shows
-from .scene import LOG, REPORTS, Scene, entity_path
 
 MAX_TEXT = 4000
 """Longer JSON is cut to this many characters (the size is still given)."""

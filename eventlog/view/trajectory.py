@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from .scene import Scene
+from eventlog.view.scene import Scene
 
 
 class Trajectory:

@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from eventlog.files.reader import LogMessage
+from eventlog.view.frames import AXIS_LENGTH, pose_transform
+from eventlog.view.registry import shows
+from eventlog.view.scene import IMAGE, TRUTH, Scene
+from eventlog.view.teach import SOURCE_COLORS, draw_grasp
 from schemas import ObjectTruth, ShirtTruth
-
-from ..log_reader import LogMessage
-from .frames import AXIS_LENGTH, pose_transform
-from .registry import shows
-from .scene import IMAGE, TRUTH, Scene
-from .teach import SOURCE_COLORS, draw_grasp
 
 IMAGE_TRUTH = f"{IMAGE}/truth"
 TRUTH_COLOR = SOURCE_COLORS["truth"]

@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ..errors import EventlogError
+from eventlog.errors import EventlogError
 
 
 def has_display() -> bool:

@@ -11,10 +11,9 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 
 from consumers.teach import Proposer
+from eventlog.errors import EventlogError
+from eventlog.runtime.consumer_specs import specs_for
 from schemas import Event, GraspPoint, TrialStart
-
-from .consumer_setup import specs_for
-from .errors import EventlogError
 
 SCENARIOS = ("teach", "laser")
 FIELDS = {"teach": ("trials", "buttons", "frames_per_trial"), "laser": ("users",)}

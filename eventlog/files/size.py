@@ -10,10 +10,24 @@ from __future__ import annotations
 import resource
 
 from mcap.data_stream import RecordBuilder
-from mcap.records import (AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, McapRecord,
-                          Message, MessageIndex, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset)
+from mcap.records import (
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    McapRecord,
+    Message,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
 
-from .errors import EventlogError
+from eventlog.errors import EventlogError
 
 MAGIC_BYTES = 8
 INDEX_ENTRY = 16

@@ -19,12 +19,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import msgspec  # noqa: E402
 from rich.table import Table  # noqa: E402
 
+from eventlog.cli.console import out  # noqa: E402  # noqa: E402
+from eventlog.errors import EventlogError  # noqa: E402  # noqa: E402
+from eventlog.experiments.run import ExperimentRun, record_and_replay  # noqa: E402  # noqa: E402
+from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402  # noqa: E402
 from schemas.teach import TEACH_EVALUATION, TeachEvaluation  # noqa: E402
-
-from .console import out  # noqa: E402
-from .errors import EventlogError  # noqa: E402
-from .experiment import ExperimentRun, record_and_replay  # noqa: E402
-from .scenarios import ScenarioArgs  # noqa: E402
 
 PAPER = {
     # Teaching grasping points with natural movements, Tables 1-4 and Sec. 4.

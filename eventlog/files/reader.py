@@ -18,11 +18,10 @@ from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema, 
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.summary import Summary
 
+from eventlog.errors import EventlogError
+from eventlog.files.chunks import ChunkError, chunk_records, overlapping_groups, split_records
+from eventlog.files.codec import decode
 from schemas import Event
-
-from .chunks import ChunkError, chunk_records, overlapping_groups, split_records
-from .codec import decode
-from .errors import EventlogError
 
 MAGIC = b"\x89MCAP0\r\n"
 CUT_SHORT = "the file is cut short (its writer did not finish it)"

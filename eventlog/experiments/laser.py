@@ -22,14 +22,13 @@ import msgspec  # noqa: E402
 from rich.table import Table  # noqa: E402
 
 from consumers.laser.evaluation import PAPER_DEVELOPER, PAPER_SUBJECTS, PAPER_SUBJECTS_RATE  # noqa: E402
+from eventlog.cli.console import out  # noqa: E402  # noqa: E402
+from eventlog.errors import EventlogError  # noqa: E402  # noqa: E402
+from eventlog.experiments.run import record_and_replay  # noqa: E402  # noqa: E402
+from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402  # noqa: E402
 from producers.scenes.objects import OBJECTS  # noqa: E402
 from schemas import topics  # noqa: E402
 from schemas.laser import LaserEvaluation, ObjectSuccess  # noqa: E402
-
-from .console import out  # noqa: E402
-from .errors import EventlogError  # noqa: E402
-from .experiment import record_and_replay  # noqa: E402
-from .scenarios import ScenarioArgs  # noqa: E402
 
 FAILURE_WRAP = 80
 """Characters per line of the failures column in the PNG."""

@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from .log_reader import LogReader
-from .recorder import RECORDING_METADATA
+from eventlog.bus.recorder import RECORDING_METADATA
+from eventlog.files.reader import LogReader
 
 LOSS_FIELDS = ("dropped", "gaps", "restarts", "invalid", "oversized")
 

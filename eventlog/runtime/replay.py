@@ -14,12 +14,12 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__
-from .consumer_setup import ConsumerSpec, build_graph
-from .errors import EventlogError
-from .log_reader import LogReader
-from .log_writer import LogWriter
-from .output import atomic_output
+from eventlog import __version__
+from eventlog.errors import EventlogError
+from eventlog.files.output import atomic_output
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
+from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph
 
 PROVENANCE = "provenance"
 

@@ -13,12 +13,11 @@ import msgspec
 from mcap.records import Channel, Schema
 from mcap.writer import CompressionType, IndexType, Writer
 
+from eventlog import __version__
+from eventlog.errors import EventlogError
+from eventlog.files.codec import encode
+from eventlog.files.size import SizeBudget, SizeLimitReached
 from schemas import Event, json_schema, lookup
-
-from . import __version__
-from .codec import encode
-from .errors import EventlogError
-from .log_size import SizeBudget, SizeLimitReached
 
 PROFILE = "eventlog"
 LIBRARY = f"eventlog {__version__}"

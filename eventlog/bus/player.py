@@ -9,8 +9,8 @@ from pathlib import Path
 
 import zenoh
 
-from .bus import EventPublisher
-from .log_reader import LogReader
+from eventlog.bus.session import EventPublisher
+from eventlog.files.reader import LogReader
 
 
 def play(path: str | Path, session: zenoh.Session, *, rate: float = 1.0, topics: Sequence[str] | None = None,

@@ -18,14 +18,13 @@ from pathlib import Path
 import msgspec
 import zenoh
 
+from eventlog.bus.latency import LatencyHistogram
+from eventlog.bus.session import KEY_ROOT, schema_of
+from eventlog.errors import EventlogError
+from eventlog.files.codec import decode, encode
+from eventlog.files.size import SizeLimitReached, file_size_limit, metadata_size
+from eventlog.files.writer import LogWriter, session_metadata
 from schemas import Header, InvalidMessage, lookup, topics
-
-from .bus import KEY_ROOT, schema_of
-from .codec import decode, encode
-from .errors import EventlogError
-from .latency import LatencyHistogram
-from .log_size import SizeLimitReached, file_size_limit, metadata_size
-from .log_writer import LogWriter, session_metadata
 
 QUEUE_BYTES = 256 * 1024 * 1024
 """Bound on the payload bytes waiting for the disk; past it samples are dropped and counted."""

@@ -10,12 +10,10 @@ from pathlib import Path
 import msgspec
 
 from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError
-
+from eventlog.errors import EventlogError
 from schemas import topics
 
-from .errors import EventlogError
-
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 @dataclass(frozen=True)

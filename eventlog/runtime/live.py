@@ -9,11 +9,10 @@ from collections.abc import Sequence
 import msgspec
 import zenoh
 
+from eventlog.bus.session import EventPublisher, schema_of
+from eventlog.files.codec import decode
+from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph
 from schemas import Event
-
-from .bus import EventPublisher, schema_of
-from .codec import decode
-from .consumer_setup import ConsumerSpec, build_graph
 
 
 def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: threading.Event) -> dict[str, int]:

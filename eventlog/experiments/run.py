@@ -9,15 +9,14 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from eventlog.cli.console import err
+from eventlog.errors import EventlogError
+from eventlog.files.reader import LogReader
+from eventlog.runtime.consumer_specs import specs_for
+from eventlog.runtime.recording import SessionReport, record_session
+from eventlog.runtime.replay import replay_file
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 from schemas import Event
-
-from .consumer_setup import specs_for
-from .console import err
-from .errors import EventlogError
-from .log_reader import LogReader
-from .replay import replay_file
-from .scenario import SessionReport, record_session
-from .scenarios import ScenarioArgs, scenario_events
 
 
 @dataclass(frozen=True)

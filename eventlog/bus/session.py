@@ -8,10 +8,9 @@ from collections.abc import Sequence
 
 import zenoh
 
+from eventlog.errors import EventlogError
+from eventlog.files.codec import encode
 from schemas import Event
-
-from .codec import encode
-from .errors import EventlogError
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 KEY_ROOT = "eventlog/**"

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import EventlogError
+from eventlog.errors import EventlogError
 
 
 def check_output(path: str | Path, *, force: bool = False) -> Path:

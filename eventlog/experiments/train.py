@@ -9,8 +9,8 @@ from typing import Annotated
 import msgspec
 import typer
 
-from .console import err, out
-from .errors import EventlogError
+from eventlog.cli.console import err, out
+from eventlog.errors import EventlogError
 
 train_app = typer.Typer(no_args_is_help=True, help="Train the models the consumers take as files.")
 
@@ -33,9 +33,8 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
     from consumers.teach.finddd import FindddParams
     from consumers.teach.lapel_model import LapelSample, ModelError, decode_lapel_model, model_sha256, train_lapel_model
     from consumers.teach.training import TRAINING_TOPICS, LabelParams, training_samples
-
-    from .log_reader import LogReader
-    from .output import atomic_output
+    from eventlog.files.output import atomic_output
+    from eventlog.files.reader import LogReader
 
     try:
         labels = msgspec.convert({"raise_m": raise_mm / 1000.0, "front_m": front_mm / 1000.0, "pixels": pixels,

@@ -15,7 +15,7 @@ from typing import Any
 
 import msgspec
 
-from .log_reader import LogMessage, LogReader
+from eventlog.files.reader import LogMessage, LogReader
 
 _plain = msgspec.json.Decoder()
 

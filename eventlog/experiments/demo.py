@@ -12,9 +12,10 @@ from pathlib import Path
 
 from rich.table import Table
 
-from . import experiment_laser, experiment_teach
-from .console import err, out
-from .view import convert
+from eventlog.cli.console import err, out
+from eventlog.experiments import laser as experiment_laser
+from eventlog.experiments import teach as experiment_teach
+from eventlog.view import convert
 
 TEACH_TRIALS = 30
 """Enough trials for the 80/20 split to fit the 16-value VAR map; one depth frame each."""

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .log_reader import LogReader
-from .log_writer import LogWriter
-from .output import atomic_output
+from eventlog.files.output import atomic_output
+from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 
 
 @dataclass

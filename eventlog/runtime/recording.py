@@ -16,11 +16,10 @@ from pathlib import Path
 
 import zenoh
 
+from eventlog.bus.recorder import PROGRESS_KEY, Recorder, TopicStats
+from eventlog.bus.session import EventPublisher, free_endpoint, open_session
+from eventlog.errors import EventlogError
 from schemas import Event
-
-from .bus import EventPublisher, free_endpoint, open_session
-from .errors import EventlogError
-from .recorder import PROGRESS_KEY, Recorder, TopicStats
 
 WINDOW = 64
 """Events in flight between producers and recorder before the producers wait."""

@@ -14,13 +14,13 @@ from pathlib import Path
 
 import msgspec
 
-from .consumer_setup import PROJECT_ROOT, specs_for
-from .diff import TopicDiff, diff_logs
-from .errors import EventlogError
-from .log_reader import LogReader
-from .replay import replay_file
-from .scenario import record_session
-from .scenarios import ScenarioArgs, scenario_events
+from eventlog.errors import EventlogError
+from eventlog.files.reader import LogReader
+from eventlog.runtime.consumer_specs import PROJECT_ROOT, specs_for
+from eventlog.runtime.diff import TopicDiff, diff_logs
+from eventlog.runtime.recording import record_session
+from eventlog.runtime.replay import replay_file
+from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 
 RECORDINGS = PROJECT_ROOT / "recordings"
 MANIFEST = RECORDINGS / "goldens.json"

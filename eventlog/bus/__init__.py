@@ -1,0 +1,1 @@
+"""The zenoh bus layer: sessions, the recorder and the player."""

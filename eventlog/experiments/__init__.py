@@ -1,0 +1,1 @@
+"""The papers' experiments end to end, the demo, and model training."""

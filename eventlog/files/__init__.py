@@ -1,0 +1,1 @@
+"""The MCAP file layer: writing, reading, sizing, recovering and describing logs."""
