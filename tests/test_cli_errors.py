@@ -15,10 +15,11 @@ from eventlog.bench.record import recorder_command
 from eventlog.bus.session import free_endpoint
 from eventlog.files.writer import LogWriter
 from schemas import LaserSample, topics
-from tests.conformance import CONFORMANCE_DIR
 from tests.log_support import laser, stream, write_log
 
-LFS_POINTER = CONFORMANCE_DIR / "OneMessage" / "OneMessage.mcap"
+LFS_POINTER = ("version https://git-lfs.github.com/spec/v1\n"
+               "oid sha256:4d7a214614ab2935c943f9e0ff69d22eadbb8f32b1258daaa5e2ca24d17e2393\nsize 1234\n")
+"""What git leaves in place of a file stored with Git LFS when ``git lfs pull`` has not run."""
 
 
 def _verbs(tmp_path: Path, good: Path) -> dict[str, tuple[str, list[str | Path]]]:
@@ -41,7 +42,7 @@ def inputs(tmp_path: Path) -> dict[str, Path]:
     data = good.read_bytes()
     (tmp_path / "cut.mcap").write_bytes(data[:len(data) // 3])
     (tmp_path / "notes.mcap").write_text("these are my notes, not a log\n")
-    (tmp_path / "lfs.mcap").write_bytes(LFS_POINTER.read_bytes())
+    (tmp_path / "lfs.mcap").write_text(LFS_POINTER)
     with LogWriter(tmp_path / "bad-payload.mcap") as writer:
         writer.write(topics.LASER_SAMPLE, laser(0, 5))
         writer.write_bytes(writer.channel(topics.LASER_SAMPLE, LaserSample.__schema__),

@@ -8,14 +8,15 @@ show what it cannot decode raw, keep everything it copies, and never crash.
 from __future__ import annotations
 
 import json
+import re
 from collections import Counter
 from pathlib import Path
 
 import pytest
-from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Message, MessageIndex, Metadata, Schema
+from mcap.stream_reader import StreamReader
 
 from eventlog.bus.session import free_endpoint
-from eventlog.errors import EventlogError
 from eventlog.files.reader import LogReader
 from tests import conformance
 from tests.conformance import Case
@@ -23,11 +24,6 @@ from tests.conformance import Case
 CASES = conformance.cases()
 FAMILIES = {"NoData": 6, "OneAttachment": 14, "OneMessage": 154, "OneMetadata": 14}
 by_name = pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
-
-
-@pytest.fixture(scope="module")
-def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("conformance")
 
 
 def _expected_messages(case: Case) -> list[tuple[str, int, int, int, bytes]]:
@@ -67,18 +63,15 @@ def test_the_suite_is_all_there() -> None:
 
 
 @by_name
-def test_the_file_used_is_the_suites_own(case: Case) -> None:
-    rebuilt = conformance.build(case)
-    if case.real():
-        assert rebuilt == case.mcap.read_bytes()
-    else:
-        checks = conformance.rebuild_checks(case, rebuilt)
-        assert all(listed == found for listed, found in checks.values()), checks
+def test_the_vendored_file_holds_the_records_its_listing_gives(case: Case) -> None:
+    with open(case.mcap, "rb") as f:
+        found = [r for r in StreamReader(f).records if not isinstance(r, MessageIndex)]
+    assert found == list(case.records)
 
 
 @by_name
-def test_reader_yields_every_message_raw_typed_or_not(case: Case, workdir: Path) -> None:
-    path = conformance.source(case, workdir)
+def test_reader_yields_every_message_raw_typed_or_not(case: Case) -> None:
+    path = case.mcap
     expected = _expected_messages(case)
     assert _messages(path, raw=False) == expected
     assert _messages(path, raw=True) == expected
@@ -86,8 +79,8 @@ def test_reader_yields_every_message_raw_typed_or_not(case: Case, workdir: Path)
 
 
 @by_name
-def test_info_lists_the_counts_and_the_foreign_encodings(case: Case, workdir: Path, cli) -> None:
-    result = cli("info", conformance.source(case, workdir)).ok()
+def test_info_lists_the_counts_and_the_foreign_encodings(case: Case, cli) -> None:
+    result = cli("info", case.mcap).ok()
     lines = result.stdout.splitlines()
     assert f"{sum(case.topics.values())} messages over 0.000 s" in lines[0]
     rows = [[cell.strip() for cell in line.split("│")[1:-1]] for line in lines if line.startswith("│")]
@@ -99,14 +92,15 @@ def test_info_lists_the_counts_and_the_foreign_encodings(case: Case, workdir: Pa
 
 
 @by_name
-def test_info_json_lists_the_counts_and_the_foreign_encodings(case: Case, workdir: Path, cli) -> None:
-    result = cli("info", "--json", conformance.source(case, workdir)).ok()
+def test_info_json_lists_the_counts_and_the_foreign_encodings(case: Case, cli) -> None:
+    result = cli("info", "--json", case.mcap).ok()
     info = json.loads(result.stdout)
     times = [m[1] for m in _expected_messages(case)]
     assert (info["messages"], info["start_ns"], info["end_ns"]) == (len(times), min(times, default=0),
                                                                     max(times, default=0))
     assert info["topics"] == [{"topic": topic, "schema": "Example", "schema_encoding": "c", "message_encoding": "a",
-                               "messages": n, "rate_hz": None, "losses": {}} for topic, n in sorted(case.topics.items())]
+                               "messages": n, "rate_hz": None, "losses": {}}
+                              for topic, n in sorted(case.topics.items())]
     assert info["metadata"] == {m.name: m.metadata for m in case.of_type(Metadata)}
     assert info["attachments"] == [{"name": a.name, "media_type": a.media_type, "bytes": len(a.data)}
                                    for a in case.of_type(Attachment)]
@@ -115,9 +109,9 @@ def test_info_json_lists_the_counts_and_the_foreign_encodings(case: Case, workdi
 
 
 @by_name
-def test_recover_copies_everything_it_lists(case: Case, workdir: Path, cli, tmp_path: Path) -> None:
+def test_recover_copies_everything_it_lists(case: Case, cli, tmp_path: Path) -> None:
     output = tmp_path / "recovered.mcap"
-    result = cli("recover", conformance.source(case, workdir), "-o", output).ok()
+    result = cli("recover", case.mcap, "-o", output).ok()
     assert (f"recovered {sum(case.topics.values())} messages on {len(case.topics)} topics, "
             f"{len(case.of_type(Metadata))} metadata, {len(case.of_type(Attachment))} attachments") in result.flat
     assert "(input was whole)" in result.flat
@@ -126,19 +120,19 @@ def test_recover_copies_everything_it_lists(case: Case, workdir: Path, cli, tmp_
 
 
 @by_name
-def test_replay_derives_nothing_from_foreign_channels(case: Case, workdir: Path, cli, verbs, tmp_path: Path) -> None:
+def test_replay_derives_nothing_from_foreign_channels(case: Case, cli, verbs, tmp_path: Path) -> None:
     _require("replay", verbs)
     output = tmp_path / "results.mcap"
-    result = cli("replay", conformance.source(case, workdir), "-o", output).ok()
+    result = cli("replay", case.mcap, "-o", output).ok()
     assert "0 derived" in result.flat
     with LogReader(output) as reader:
         assert list(reader.messages()) == []
 
 
 @by_name
-def test_diff_of_a_file_with_itself_is_the_same(case: Case, workdir: Path, cli, verbs) -> None:
+def test_diff_of_a_file_with_itself_is_the_same(case: Case, cli, verbs) -> None:
     _require("diff", verbs)
-    path = conformance.source(case, workdir)
+    path = case.mcap
     result = cli("diff", path, path, "--json").ok()
     report = json.loads(result.stdout)
     assert report["same"]
@@ -147,26 +141,22 @@ def test_diff_of_a_file_with_itself_is_the_same(case: Case, workdir: Path, cli, 
 
 
 @by_name
-def test_view_writes_a_rerun_recording(case: Case, workdir: Path, cli, verbs, tmp_path: Path) -> None:
+def test_view_writes_a_rerun_recording(case: Case, cli, verbs, tmp_path: Path) -> None:
     _require("view", verbs)
     output = tmp_path / "view.rrd"
-    cli("view", conformance.source(case, workdir), "-o", output).ok()
+    cli("view", case.mcap, "-o", output).ok()
     assert output.stat().st_size > 0
 
 
 @by_name
-def test_play_publishes_every_message(case: Case, workdir: Path, cli, verbs) -> None:
+def test_play_publishes_every_message(case: Case, cli, verbs) -> None:
     _require("play", verbs)
-    path = conformance.source(case, workdir)
+    path = case.mcap
     result = cli("play", path, "--rate", "0", "--listen", free_endpoint()).ok()
     assert " ".join(result.stderr.split()) == f"published {sum(case.topics.values())} messages from {path}"
 
 
-def test_a_git_lfs_pointer_is_named_as_one(cli) -> None:
-    pointers = [c.mcap for c in CASES if not c.real()]
-    for pointer in pointers:
-        with pytest.raises(EventlogError, match="not an MCAP file but a Git LFS pointer"):
-            LogReader(pointer)
-    if pointers:
-        error = cli("info", pointers[0]).one_line_error()
-        assert error == f"eventlog: {pointers[0]}: not an MCAP file but a Git LFS pointer (fetch it with `git lfs pull`)"
+def test_nothing_under_tests_reads_outside_the_repository() -> None:
+    tests = Path(__file__).resolve().parent
+    pattern = re.compile(r"\.\./shared|[\"']shared[\"']")
+    assert [p.name for p in tests.rglob("*.py") if pattern.search(p.read_text())] == []
