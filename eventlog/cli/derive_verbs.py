@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import threading
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -14,6 +15,15 @@ from eventlog.cli.console import err, out
 from eventlog.cli.options import Connect, ConsumersOpt, Listen, SetOpt, app, at_least, open_peer, stop_on_signals
 from eventlog.errors import EventlogError
 
+if TYPE_CHECKING:
+    from eventlog.runtime.batch import ReplayTask, TaskOutcome
+    from eventlog.runtime.consumer_specs import ConsumerSpec
+
+
+Jobs = Annotated[int, typer.Option("-j", "--jobs", help="Parallel local processes.")]
+Cluster = Annotated[str | None, typer.Option("--cluster", help="Dask scheduler address (tcp://host:8786): "
+                                             "run the tasks on that cluster instead of locally.")]
+
 
 @app.command()
 def replay(
@@ -21,28 +31,116 @@ def replay(
     output: Annotated[Path, typer.Option("-o", "--output", help="Results file (a directory for several inputs).")],
     consumers: ConsumersOpt = None,
     settings: SetOpt = None,
-    jobs: Annotated[int, typer.Option("-j", "--jobs", help="Parallel processes for several inputs.")] = 1,
+    jobs: Jobs = 1,
+    cluster: Cluster = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")] = False,
 ) -> None:
     """Rebuild every derived result of recordings through the consumer graph into results MCAP files."""
     from eventlog.cli.progress import event_progress
-    from eventlog.files.reader import LogReader
-    from eventlog.runtime.consumer_specs import parse_settings, specs_for
-    from eventlog.runtime.replay import check_inputs_agree, output_paths, replay_many
+    from eventlog.runtime.replay import check_inputs_agree, output_paths
 
     at_least("--jobs", jobs, 1)
     check_inputs_agree(inputs)
     outputs = output_paths(inputs, output)
-    topics, total = set(), 0
+    specs = _specs(inputs, consumers, settings or [])
+    tasks = [_task(i, o, specs, "", force) for i, o in zip(inputs, outputs)]
+    with event_progress(_message_count(inputs), "replay") as advance:
+        outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
+    for o in outcomes:
+        if o.result:
+            out.print(f"{o.result.input}: {o.result.events_in} events in, {o.result.events_out} derived "
+                      f"-> {o.result.output}")
+    _fail_on(outcomes)
+
+
+@app.command()
+def sweep(
+    inputs: Annotated[list[Path], typer.Argument(help="Recordings to replay at every grid point.")],
+    grid: Annotated[list[str], typer.Option("--grid", help="consumer.param=v1,v2,... (repeatable; the grid is "
+                                            "the product of its lines).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Directory for results and the summary.")],
+    consumers: ConsumersOpt = None,
+    settings: SetOpt = None,
+    jobs: Jobs = 1,
+    cluster: Cluster = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")] = False,
+) -> None:
+    """Replay recordings at every point of a grid of consumer settings; a summary table (JSON, plot)."""
+    from eventlog.cli.progress import event_progress
+    from eventlog.runtime.replay import check_inputs_agree
+    from eventlog.runtime.sweep import grid_points, parse_grid, point_name, summary, write_summary
+
+    at_least("--jobs", jobs, 1)
+    check_inputs_agree(inputs)
+    if len({p.name for p in inputs}) != len(inputs):
+        raise EventlogError("several inputs share a file name; sweep them separately")
+    if output.exists() and not output.is_dir():
+        raise EventlogError(f"{output}: -o must be a directory")
+    points = grid_points([parse_grid(g) for g in grid])
+    tasks = []
+    for point in points:
+        specs = _specs(inputs, consumers, [*(settings or []), *point])
+        directory = output / point_name(point)
+        directory.mkdir(parents=True, exist_ok=True)
+        tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force) for i in inputs]
+    with event_progress(_message_count(inputs) * len(points), "sweep") as advance:
+        outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
+    report = summary(points, outcomes)
+    json_path, png_path = write_summary(report, output)
+    table = Table("point", "metrics (mean over recordings)", "failed")
+    for row in report["points"]:
+        table.add_row(row["point"], ", ".join(f"{k} {v:.4g}" for k, v in row["metrics"].items()),
+                      str(len(row["failed"])))
+    out.print(table)
+    out.print(f"{len(tasks)} tasks, {report['failed']} failed; summary {json_path}, plot {png_path}")
+    _fail_on(outcomes)
+
+
+def _specs(inputs: list[Path], consumers: str | None, settings: list[str]) -> tuple[ConsumerSpec, ...]:
+    from eventlog.files.reader import LogReader
+    from eventlog.runtime.consumer_specs import parse_settings, specs_for
+
+    topics: set[str] = set()
     for path in inputs:
         with LogReader(path) as reader:
             topics.update(c.topic for c in reader.contents.channels.values())
+    return tuple(specs_for(consumers.split(",") if consumers else None, parse_settings(settings), topics))
+
+
+def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool) -> ReplayTask:
+    from eventlog.files.output import check_output
+    from eventlog.runtime.batch import ReplayTask
+
+    check_output(output, force=force)
+    return ReplayTask(input_path, output, specs, label, force)
+
+
+def _message_count(inputs: list[Path]) -> int:
+    from eventlog.files.reader import LogReader
+
+    total = 0
+    for path in inputs:
+        with LogReader(path) as reader:
             total += reader.contents.statistics.message_count
-    specs = specs_for(consumers.split(",") if consumers else None, parse_settings(settings or []), topics)
-    with event_progress(total, "replay") as advance:
-        results = replay_many(inputs, outputs, specs, jobs=jobs, force=force, progress=advance)
-    for r in results:
-        out.print(f"{r.input}: {r.events_in} events in, {r.events_out} derived -> {r.output}")
+    return total
+
+
+def _run(tasks: list[ReplayTask], jobs: int, cluster: str | None,
+         done: Callable[[TaskOutcome], None]) -> list[TaskOutcome]:
+    from eventlog.runtime.batch import check_address, executor, run_tasks
+
+    if cluster is not None:
+        check_address(cluster)
+    with executor(jobs, cluster) as pool:
+        return run_tasks(tasks, pool, done=done)
+
+
+def _fail_on(outcomes: list[TaskOutcome]) -> None:
+    failed = [o for o in outcomes if not o.result]
+    for o in failed:
+        err.print(f"eventlog: {o.task.input} ({o.task.label or 'replay'}) failed after {o.tries} tries: {o.error}")
+    if failed:
+        raise typer.Exit(1)
 
 
 @app.command()

@@ -10,9 +10,10 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+
+from threadpoolctl import threadpool_limits
 
 from eventlog import __version__
 from eventlog.errors import EventlogError
@@ -60,8 +61,12 @@ def check_recording(reader: LogReader) -> None:
 
 def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *, force: bool = False,
                 progress: Callable[[int], None] | None = None) -> ReplayResult:
-    """Replay one recording through fresh consumers built from ``specs`` into ``output``."""
-    with LogReader(input_path) as reader:
+    """Replay one recording through fresh consumers built from ``specs`` into ``output``.
+
+    BLAS runs on one thread: a multithreaded reduction may round differently with the core count,
+    and results must be the same bytes on every machine and worker.
+    """
+    with threadpool_limits(limits=1), LogReader(input_path) as reader:
         check_recording(reader)
         graph = build_graph(specs)
         schemas = _topic_schemas(reader)
@@ -124,19 +129,3 @@ def output_paths(inputs: Sequence[Path], output: Path) -> list[Path]:
     if len(set(names)) != len(names):
         raise EventlogError("several inputs share a file name; replay them into separate directories")
     return [output / f"{name}.results.mcap" for name in names]
-
-
-def replay_many(inputs: Sequence[Path], outputs: Sequence[Path], specs: Sequence[ConsumerSpec], *, jobs: int = 1,
-                force: bool = False, progress: Callable[[int], None] | None = None) -> list[ReplayResult]:
-    """Replay each input into its output, in ``jobs`` parallel processes when more than one."""
-    if jobs <= 1 or len(inputs) == 1:
-        return [replay_file(i, o, specs, force=force, progress=progress) for i, o in zip(inputs, outputs)]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(replay_file, i, o, specs, force=force) for i, o in zip(inputs, outputs)]
-        results = []
-        for future in futures:
-            result = future.result()
-            if progress is not None:
-                progress(result.events_in)
-            results.append(result)
-        return results

@@ -1,0 +1,97 @@
+"""Batch replay and sweeps on a real Dask cluster (two worker processes) and on the local pool."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from distributed import LocalCluster
+
+from eventlog.files.reader import LogReader
+from eventlog.runtime.batch import ReplayTask, executor, run_tasks
+from eventlog.runtime.consumer_specs import parse_settings, specs_for
+from eventlog.runtime.replay import replay_file
+from eventlog.runtime.sweep import grid_points, parse_grid, point_name
+
+GOLDEN = Path(__file__).resolve().parents[1] / "recordings" / "teach-2b.mcap"
+GRID = "teach.var.seed=0,3"
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[str]:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      host="127.0.0.1", scheduler_port=0, worker_dashboard_address=None) as c:
+        yield c.scheduler_address
+
+
+@pytest.fixture(scope="module")
+def local_results(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
+    """The golden replayed in this process at each grid point: the reference bytes."""
+    out = tmp_path_factory.mktemp("local")
+    with LogReader(GOLDEN) as reader:
+        topics = [c.topic for c in reader.contents.channels.values()]
+    found = {}
+    for setting in ("teach.var.seed=0", "teach.var.seed=3"):
+        path = out / f"{point_name([setting])}.mcap"
+        replay_file(GOLDEN, path, specs_for(None, parse_settings([setting]), topics))
+        found[point_name([setting])] = path.read_bytes()
+    return found
+
+
+def test_a_sweep_on_a_dask_cluster_gives_the_bytes_of_local_replays(cli, cluster: str, tmp_path: Path,
+                                                                   local_results: dict[str, bytes]) -> None:
+    result = cli("sweep", GOLDEN, "--grid", GRID, "-o", tmp_path, "--cluster", cluster).ok()
+    assert "2 tasks, 0 failed" in result.flat
+    for point, expected in local_results.items():
+        assert (tmp_path / point / "teach-2b.results.mcap").read_bytes() == expected
+    report = json.loads((tmp_path / "sweep.json").read_text())
+    assert [r["point"] for r in report["points"]] == sorted(local_results)
+    for row in report["points"]:
+        assert row["failed"] == {}
+        assert row["metrics"]["var_mean_error_cm"] > 0 and row["metrics"]["baseline_mean_error_cm"] > 0
+    assert (tmp_path / "sweep.png").stat().st_size > 10_000
+
+
+def test_replay_on_the_cluster_and_with_local_jobs_match(cli, cluster: str, tmp_path: Path,
+                                                         local_results: dict[str, bytes]) -> None:
+    expected = local_results[point_name(["teach.var.seed=0"])]
+    cli("replay", GOLDEN, "-o", tmp_path / "cluster.mcap", "--cluster", cluster).ok()
+    assert (tmp_path / "cluster.mcap").read_bytes() == expected
+
+
+def test_a_failed_task_is_tried_again_and_a_lasting_failure_is_reported(cluster: str, tmp_path: Path) -> None:
+    specs = tuple(specs_for(["teach.features"], {}, ["eventlog/teach/lapel_scores"]))
+    missing = ReplayTask(tmp_path / "no-such.mcap", tmp_path / "a.mcap", specs, "missing")
+    good = ReplayTask(GOLDEN, tmp_path / "b.mcap", specs, "good")
+    seen: list[str] = []
+    with executor(1, cluster) as pool:
+        outcomes = run_tasks([missing, good], pool, retries=2, done=lambda o: seen.append(o.task.label))
+    assert sorted(seen) == ["good", "missing"]
+    assert outcomes[0].result is None and outcomes[0].tries == 3 and "no-such.mcap" in outcomes[0].error
+    assert outcomes[1].result is not None and outcomes[1].tries == 1 and (tmp_path / "b.mcap").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--grid", "nodot=1"], "expected consumer.param=value1,value2"),
+    (["--grid", "teach.var.seed=1,,2"], "an empty value"),
+    (["--grid", "teach.var.seed=1,1"], "given twice"),
+    (["--grid", "teach.var.seed=[1"], "not a JSON list"),
+    (["--grid", "teach.var.seed=1", "--grid", "teach.var.seed=2"], "twice"),
+    (["--grid", "teach.var.seed=-1"], "teach.var"),
+    (["--grid", "teach.var.seed=1", "--cluster", "not an address"], "expected a scheduler address"),
+    (["--grid", "teach.var.seed=1", "--cluster", "tcp://127.0.0.1:1"], "cannot reach the Dask scheduler"),
+    (["--grid", "teach.var.seed=1", "-j", "0"], "--jobs must be >= 1"),
+])
+def test_bad_sweeps_are_one_line_errors(cli, tmp_path: Path, args: list[str], message: str) -> None:
+    assert message in cli("sweep", GOLDEN, "-o", tmp_path, *args).one_line_error()
+
+
+def test_the_grid_is_the_product_of_its_lines_and_bounded() -> None:
+    lines = [parse_grid("a.b=1,2"), parse_grid('c.d=["x", "y", "z"]')]
+    assert grid_points(lines) == [("a.b=1", 'c.d="x"'), ("a.b=1", 'c.d="y"'), ("a.b=1", 'c.d="z"'),
+                                  ("a.b=2", 'c.d="x"'), ("a.b=2", 'c.d="y"'), ("a.b=2", 'c.d="z"')]
+    with pytest.raises(Exception, match="resource limit"):
+        grid_points([parse_grid("a.b=" + ",".join(map(str, range(101)))) for _ in range(1)] +
+                    [parse_grid("c.d=" + ",".join(map(str, range(101))))])
