@@ -49,7 +49,8 @@ def trajectory(times: np.ndarray, origin: np.ndarray, segments: Sequence[Segment
     return pos
 
 
-def tremor(rng: np.random.Generator, times: np.ndarray, rms_mm: float, axes: int = 3, components: int = 6) -> np.ndarray:
+def tremor(rng: np.random.Generator, times: np.ndarray, rms_mm: float, axes: int = 3,
+           components: int = 6) -> np.ndarray:
     """Narrow-band tremor at ``times`` (N,), shape (N, axes), mm, each axis with RMS ``rms_mm``.
 
     A person's tremor has a centre frequency in the 8-12 Hz band; it is a sum of sinusoids spread

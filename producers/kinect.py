@@ -155,7 +155,8 @@ def analyse(depth: np.ndarray) -> DepthScene:
 def axial_sigma(z: np.ndarray, incidence: np.ndarray) -> np.ndarray:
     """Nguyen et al. 2012 axial noise, m, for depth z (m) and incidence angle (rad, < pi/2)."""
     theta = np.minimum(incidence, math.radians(89.0))
-    return 0.0012 + 0.0019 * (z - 0.4) ** 2 + 0.0001 / np.sqrt(np.maximum(z, 1e-3)) * theta**2 / (0.5 * math.pi - theta) ** 2
+    return (0.0012 + 0.0019 * (z - 0.4) ** 2
+            + 0.0001 / np.sqrt(np.maximum(z, 1e-3)) * theta**2 / (0.5 * math.pi - theta) ** 2)
 
 
 def lateral_sigma(incidence: np.ndarray) -> np.ndarray:

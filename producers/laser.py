@@ -106,7 +106,8 @@ def read(client_id: int, origin: np.ndarray, rotation: np.ndarray, pan: np.ndarr
     incidence = np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", normal, beams)), 0.0, 1.0)))
     lost = (centre <= 0) | (measured >= MAX_RANGE) | (rng.random(len(beams)) < DROPOUT_RATE)
     lost |= (incidence > GRAZING_DEG) & (rng.random(len(beams)) < GRAZING_DROPOUT)
-    return Readings(range_m=np.where(lost, 0.0, measured), true_range=centre, straddling=straddling, mixed=mixed & ~lost)
+    return Readings(range_m=np.where(lost, 0.0, measured), true_range=centre, straddling=straddling,
+                    mixed=mixed & ~lost)
 
 
 def sample_times(start: float, duration: float) -> np.ndarray:

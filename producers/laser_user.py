@@ -78,7 +78,8 @@ def plan_drag(
     path = object_to_world(spec.drag_path, position, yaw)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     drag = max(MIN_DRAG_TIME, length / (DRAG_SPEED * user.speed))
-    rest = path[0] + np.array([0.0, 0.0, -0.5 * spec.size[2]]) - 0.12 * (path[0] - ptu_origin) / np.linalg.norm(path[0] - ptu_origin)
+    rest = (path[0] + np.array([0.0, 0.0, -0.5 * spec.size[2]])
+            - 0.12 * (path[0] - ptu_origin) / np.linalg.norm(path[0] - ptu_origin))
     total = APPROACH_TIME + SETTLE_TIME + drag + 2 * SETTLE_TIME
     times = sample_times(start, total)
     local = times - start

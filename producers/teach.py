@@ -97,7 +97,8 @@ def _sensing(
 ) -> Iterator[Output]:
     """TrialStart, calibration and poses, depth frames, collar box and the shirt's truth."""
     t0 = ns(start)
-    yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="teach", buttons=buttons)
+    yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="teach",
+                                   buttons=buttons)
     yield topics.KINECT_CALIBRATION, kinect.calibration(stamper.header(topics.KINECT_CALIBRATION, t0, kinect.FRAME_ID))
     yield topics.KINECT_POSE, kinect.camera_pose(stamper.header(topics.KINECT_POSE, t0, "world"))
     yield topics.LEAP_POSE, leap.leap_pose(stamper.header(topics.LEAP_POSE, t0, "world"))
@@ -142,5 +143,6 @@ def _hand(stamper: Stamper, correction: Correction, rng: np.random.Generator) ->
         yield topics.LEAP_HAND, frame
         if not tapped and t >= correction.tap_time:
             tapped = True
-            yield topics.LEAP_GESTURE, leap.key_tap(stamper.header(topics.LEAP_GESTURE, stamp, leap.FRAME_ID), tips[i, leap.INDEX])
+            yield topics.LEAP_GESTURE, leap.key_tap(stamper.header(topics.LEAP_GESTURE, stamp, leap.FRAME_ID),
+                                                    tips[i, leap.INDEX])
     return float(motion.times[-1])

@@ -86,9 +86,11 @@ def plan_correction(
     origin[3] = 0.5 * math.pi + rng.normal(0.0, 0.08)
     first = np.concatenate([hand_move + overshoot, [turn + rng.normal(0.0, 0.03)]])
     final = np.concatenate([hand_move, [turn]])
-    path = trajectory(local, origin, [Segment(rest, primary, np.zeros(4), first), Segment(correct_at, corrective, first, final)])
+    path = trajectory(local, origin, [Segment(rest, primary, np.zeros(4), first),
+                                      Segment(correct_at, corrective, first, final)])
     palm = path[:, :3] + tremor(rng, local, user.tremor_mm)
     phase = np.clip((local - tap_start) / TAP_DURATION, 0.0, 1.0)
     tap = TAP_DEPTH_MM * 0.5 * (1.0 - np.cos(2 * np.pi * phase))
     motion = HandMotion(times=times, palm=palm, yaw=path[:, 3], pitch=float(rng.uniform(0.0, 0.15)), tap=tap)
-    return Correction(motion=motion, tap_time=start + tap_start + 0.5 * TAP_DURATION, aim_position=aim, aim_theta=aim_theta)
+    return Correction(motion=motion, tap_time=start + tap_start + 0.5 * TAP_DURATION, aim_position=aim,
+                      aim_theta=aim_theta)

@@ -65,6 +65,14 @@ class CliResult:
 
 
 @pytest.fixture(scope="session")
+def model() -> bytes:
+    """A lapel model trained on synthetic teach trials, shared by the teach tests."""
+    from tests.test_teach_chain import train_model
+
+    return train_model()
+
+
+@pytest.fixture(scope="session")
 def verbs() -> frozenset[str]:
     """The commands and command groups registered in ``eventlog.cli.app`` now."""
     return frozenset(_command_of(app).commands)

@@ -18,7 +18,8 @@ def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(c
         result = report["results"][name]
         assert result["messages"] == count and result["recorder"]["recorded_messages"] == count
         assert result["recorder"]["messages_per_s"] > 0 and result["mcap_writer"]["mb_per_s"] > 0
-        assert result["ratio"] == round(result["recorder"]["messages_per_s"] / result["mcap_writer"]["messages_per_s"], 3)
+        ratio = result["recorder"]["messages_per_s"] / result["mcap_writer"]["messages_per_s"]
+        assert result["ratio"] == round(ratio, 3)
         assert result["meets_goal"] == (result["ratio"] >= result["goal"])
 
 

@@ -24,7 +24,8 @@ def test_info_json_describes_the_log(cli, tmp_path: Path) -> None:
     info = json.loads(cli("info", "--json", path).ok().stdout)
     assert (info["messages"], info["start_ns"], info["end_ns"]) == (301 + 31, START_NS, START_NS + 3_000_000_000)
     assert info["duration_s"] == 3.0 and info["indexed"] and info["cut"] == ""
-    assert info["size_bytes"] == path.stat().st_size and list(info["chunks"]) == ["zstd"] and info["chunks"]["zstd"] >= 3
+    assert info["size_bytes"] == path.stat().st_size
+    assert list(info["chunks"]) == ["zstd"] and info["chunks"]["zstd"] >= 3
     assert info["topics"] == [
         {"topic": topics.LASER_SAMPLE, "schema": LaserSample.__schema__, "schema_encoding": "jsonschema",
          "message_encoding": "json", "messages": 301, "rate_hz": 100.0, "losses": {}},

@@ -22,8 +22,8 @@ def test_identical_files_are_the_same(cli, tmp_path: Path) -> None:
 
 def test_a_changed_number_is_found_with_its_seq_and_field(cli, tmp_path: Path) -> None:
     events = stream(50, 10_000_000)
-    changed = [(t, msgspec.structs.replace(e, range_m=e.range_m + 0.004) if t == topics.LASER_SAMPLE and e.header.seq >= 7
-                else e) for t, e in events]
+    changed = [(t, msgspec.structs.replace(e, range_m=e.range_m + 0.004)
+                if t == topics.LASER_SAMPLE and e.header.seq >= 7 else e) for t, e in events]
     a, b = write_log(tmp_path / "a.mcap", events), write_log(tmp_path / "b.mcap", changed)
 
     result = cli("diff", a, b)

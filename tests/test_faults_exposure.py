@@ -102,8 +102,8 @@ def _path_from_topic(tree: ast.AST) -> list[int]:
             func = node.func
             name = func.id if isinstance(func, ast.Name) else func.attr if isinstance(func, ast.Attribute) else ""
             on_text = isinstance(func, ast.Attribute) and isinstance(func.value, ast.Constant)  # ", ".join(...)
-            if name in PATH_CALLS and not on_text and any(_mentions_topic(a) for a in [*node.args,
-                                                                                      *(k.value for k in node.keywords)]):
+            arguments = [*node.args, *(k.value for k in node.keywords)]
+            if name in PATH_CALLS and not on_text and any(_mentions_topic(a) for a in arguments):
                 found.append(node.lineno)
         elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div) and _mentions_topic(node.right) \
                 and not isinstance(node.left, ast.Constant) and _looks_like_path(node.left):
@@ -112,8 +112,9 @@ def _path_from_topic(tree: ast.AST) -> list[int]:
 
 
 def _looks_like_path(node: ast.AST) -> bool:
-    return any(isinstance(n, (ast.Name, ast.Attribute)) and any(w in (n.id if isinstance(n, ast.Name) else n.attr).lower()
-                                                                 for w in ("path", "dir", "output", "root", "tmp"))
+    return any(isinstance(n, (ast.Name, ast.Attribute))
+               and any(w in (n.id if isinstance(n, ast.Name) else n.attr).lower()
+                       for w in ("path", "dir", "output", "root", "tmp"))
                for n in ast.walk(node))
 
 
@@ -127,5 +128,6 @@ def test_no_output_path_is_built_from_a_topic_name() -> None:
     offenders = []
     for folder in SOURCE_DIRS:
         for source in sorted((ROOT / folder).rglob("*.py")):
-            offenders += [f"{source.relative_to(ROOT)}:{line}" for line in _path_from_topic(ast.parse(source.read_text()))]
+            lines = _path_from_topic(ast.parse(source.read_text()))
+            offenders += [f"{source.relative_to(ROOT)}:{line}" for line in lines]
     assert offenders == []

@@ -46,7 +46,8 @@ def _laser_recording(path: Path, *, deep_on: str | None = None) -> None:
         for i in range(60):
             writer.write(topics.LASER_SAMPLE, LaserSample(header=Header(seq=i, stamp_ns=10_000_000 * (i + 1),
                                                                         frame_id="laser"),
-                                                          pan_rad=0.2 + 0.004 * (i % 30), tilt_rad=-0.6 + 0.004 * (i // 30),
+                                                          pan_rad=0.2 + 0.004 * (i % 30),
+                                                          tilt_rad=-0.6 + 0.004 * (i // 30),
                                                           range_m=1.2 + 0.001 * i))
         writer.write(topics.LASER_BUTTON, LaserButton(header=Header(seq=1, stamp_ns=700_000_000), pressed=False,
                                                       mode="right"))
@@ -56,7 +57,8 @@ def _laser_recording(path: Path, *, deep_on: str | None = None) -> None:
                                 message_encoding="cdr")
         writer.write_bytes(binary, b"\x00\x01\x00\x00\x07\x00\x00\x00", 720_000_000, 720_000_000, 0)
         if deep_on is not None:
-            channel = writer.channel(deep_on, LaserSample.__schema__ if deep_on == topics.LASER_SAMPLE else "other.Deep")
+            schema = LaserSample.__schema__ if deep_on == topics.LASER_SAMPLE else "other.Deep"
+            channel = writer.channel(deep_on, schema)
             writer.write_bytes(channel, DEEP, 730_000_000, 730_000_000, 99)
 
 

@@ -34,7 +34,8 @@ INVALID = [
     ("eventlog/garbage/wrong_schema", LEAP, LASER),
     ("eventlog/garbage/null", b"null", LASER),
     ("eventlog/garbage/deep", b'{"header":' * 50_000, LASER),
-    ("eventlog/garbage/negative_stamp", b'{"header":{"seq":0,"stamp_ns":-5},"pan_rad":0,"tilt_rad":0,"range_m":1}', LASER),
+    ("eventlog/garbage/negative_stamp",
+     b'{"header":{"seq":0,"stamp_ns":-5},"pan_rad":0,"tilt_rad":0,"range_m":1}', LASER),
     ("eventlog/garbage/not_utf8", b'{"header":{"seq":0,"stamp_ns":0,"frame_id":"\xff\xfe"},"pan_rad":0}', LASER),
 ]
 ODD_KEYS = ["eventlog/odd/with space", "eventlog/odd/ünïcødé", "eventlog/odd/..", "eventlog/odd/<a>|\"';",

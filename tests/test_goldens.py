@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from eventlog.runtime import goldens
 from eventlog.files.reader import LogReader
+from eventlog.runtime import goldens
 from schemas.teach import TEACH_EVALUATION, VAR_GRASP, VAR_MODEL
 
 GOLDENS = goldens.load()

@@ -69,7 +69,8 @@ def test_an_open_drag_is_closed_by_the_next_trial_and_by_the_end() -> None:
 @pytest.mark.parametrize("mode", ["right", "left"])
 def test_grasp_pose_in_the_laser_and_the_world_frames(mode: str) -> None:
     world_from_laser = FrameTransform(header=_h(0, "world"), parent_frame_id="world", child_frame_id="laser",
-                                      translation=Vector3(-0.35, -0.45, 1.05), rotation=Quaternion(0.0, 0.0, 0.2588, 0.9659))
+                                      translation=Vector3(-0.35, -0.45, 1.05),
+                                      rotation=Quaternion(0.0, 0.0, 0.2588, 0.9659))
     graph = ConsumerGraph([LaserDrag(), LaserGraspPose()])
     out = graph.feed(topics.LASER_POSE, world_from_laser)
     for topic, event in _drag_events(_corner(), mode, 0):
@@ -81,9 +82,11 @@ def test_grasp_pose_in_the_laser_and_the_world_frames(mode: str) -> None:
     laser_pose = pose_matrix(grasp.pose)
     np.testing.assert_allclose(laser_pose[:3, 3], [1.5 + 0.02, 0.03 - 0.07 / 3, -0.4], atol=2e-3)
     np.testing.assert_allclose(np.reshape(grasp.rotation, (3, 3)), laser_pose[:3, :3], atol=1e-9)
-    expected_z = laser_pose[:3, 3] / np.linalg.norm(laser_pose[:3, 3]) if mode == "right" else np.array([0.06, 0.07, 0.0]) / np.hypot(0.06, 0.07)
+    expected_z = (laser_pose[:3, 3] / np.linalg.norm(laser_pose[:3, 3]) if mode == "right"
+                  else np.array([0.06, 0.07, 0.0]) / np.hypot(0.06, 0.07))
     np.testing.assert_allclose(laser_pose[:3, 2], expected_z, atol=1e-6)
-    np.testing.assert_allclose(pose_matrix(grasp.world_pose), transform_matrix(world_from_laser) @ laser_pose, atol=1e-9)
+    np.testing.assert_allclose(pose_matrix(grasp.world_pose), transform_matrix(world_from_laser) @ laser_pose,
+                               atol=1e-9)
 
 
 def test_a_straight_drag_gives_a_reason_not_a_grasp() -> None:

@@ -49,9 +49,9 @@ def test_the_first_trial_of_each_object_is_the_developer(evaluations) -> None:
                                                                                           ("L", 0, 1, 0.0)]
     assert dev.objects[1].failures == {"emergency stop": 1}
     assert (users.trials, users.successes, users.paper_rate) == (6, 3, PAPER_SUBJECTS_RATE)
-    g, l = users.objects
+    g, controller = users.objects
     assert g.failures == {"slipped": 1} and g.rate == pytest.approx(2 / 3) and g.paper_rate == 1.0
-    assert l.failures == {failure_kind(NO_RESULT): 1, "slipped": 1} and l.paper_rate is None
+    assert controller.failures == {failure_kind(NO_RESULT): 1, "slipped": 1} and controller.paper_rate is None
 
 
 def test_the_table_beside_the_paper(evaluations, tmp_path: Path) -> None:

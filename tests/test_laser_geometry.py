@@ -94,7 +94,8 @@ def test_right_drag_frame_matches_the_hand_worked_case() -> None:
 
 
 def test_left_drag_frame_matches_the_hand_worked_case() -> None:
-    # z along S -> E = -z; S -> Gp = (0.3, 0.2, -0.5): y = z x SGp = (0.2, -0.3, 0) / |.|, x = y x z = (0.3, 0.2, 0) / |.|
+    # z along S -> E = -z; S -> Gp = (0.3, 0.2, -0.5): y = z x SGp = (0.2, -0.3, 0) / |.|,
+    # x = y x z = (0.3, 0.2, 0) / |.|
     rot = grasp_rotation("left", np.array([0.3, 0.2, -0.5]), np.zeros(3), np.array([0.0, 0.0, -1.0]))
     s = np.sqrt(0.13)
     np.testing.assert_allclose(rot[:, 0], [0.3 / s, 0.2 / s, 0.0], atol=1e-12)

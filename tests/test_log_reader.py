@@ -188,7 +188,7 @@ def test_any_cut_or_corruption_reads_a_clean_prefix_or_fails_in_one_line(tmp_pat
         try:
             with LogReader(path, partial=partial) as reader:
                 read = list(reader.messages(raw=True))
-                reader.contents
+                assert reader.contents is not None
         except EventlogError as e:
             assert "\n" not in str(e)
             continue

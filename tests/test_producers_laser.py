@@ -66,7 +66,8 @@ def test_points_on_a_known_face_lie_on_its_plane_within_the_noise(client: int) -
     n = len(pan)
     dropouts = (~ok).sum() / n
     assert abs(dropouts - laser.DROPOUT_RATE) < 4 * math.sqrt(laser.DROPOUT_RATE * (1 - laser.DROPOUT_RATE) / n)
-    assert np.allclose(np.round(readings.range_m[ok] / laser.RANGE_RESOLUTION) * laser.RANGE_RESOLUTION, readings.range_m[ok])
+    quantised = np.round(readings.range_m[ok] / laser.RANGE_RESOLUTION) * laser.RANGE_RESOLUTION
+    assert np.allclose(quantised, readings.range_m[ok])
 
 
 def test_mixed_pixels_at_the_silhouette_follow_the_model(client: int) -> None:
@@ -106,7 +107,8 @@ def test_the_ideal_drag_traces_the_objects_drag_path(object_id: str) -> None:
         position = np.array(resting_position(object_id, 0.5, 0.0))
         origin = np.array([-0.4, 0.0, 1.0])
         for user, tolerance in ((IDEAL, 0.006), (sample_drag_user(np.random.default_rng(3)), 0.015)):
-            plan = plan_drag(np.random.default_rng(4), user, spec, position, math.pi + spec.view_yaw, origin, LEVEL, 0.0)
+            plan = plan_drag(np.random.default_rng(4), user, spec, position, math.pi + spec.view_yaw, origin, LEVEL,
+                             0.0)
             readings = laser.read(c, origin, LEVEL, plan.pan, plan.tilt, np.random.default_rng(5))
             drag = slice(plan.press_index, plan.release_index + 1)
             ok = readings.range_m[drag] > 0

@@ -91,7 +91,8 @@ def test_teach_session_structure(teach_events: tuple[Events, list[Events]]) -> N
 
 def test_teach_depth_frames_share_a_scene_but_not_their_noise(teach_events: tuple[Events, list[Events]]) -> None:
     events, _ = teach_events
-    images = [np.frombuffer(e.data, "<u2").reshape(480, 640).astype(float) for t, e in events[:20] if t == topics.KINECT_DEPTH]
+    images = [np.frombuffer(e.data, "<u2").reshape(480, 640).astype(float)
+              for t, e in events[:20] if t == topics.KINECT_DEPTH]
     both = (images[0] > 0) & (images[1] > 0)
     difference = images[0][both] - images[1][both]
     assert np.any(difference != 0)
@@ -127,7 +128,7 @@ def test_laser_session_structure(laser_events: Events) -> None:
     assert truths[0].pose == truths[1].pose and truths[0].pose != truths[2].pose
     pressed = False
     in_drag = 0
-    for topic, event in laser_events:
+    for _, event in laser_events:
         if isinstance(event, LaserButton):
             assert event.pressed != pressed
             pressed = event.pressed

@@ -60,7 +60,8 @@ def test_shirt_stays_in_the_kinect_view() -> None:
     for seed in range(10):
         params, surface = _shirt(seed, 1 + seed % 2)
         x, y = np.meshgrid(surface.xs, surface.ys)
-        uvz = kinect.project(shirt.shirt_to_world(params, x[surface.inside], y[surface.inside], surface.height[surface.inside]))
+        inside = surface.inside
+        uvz = kinect.project(shirt.shirt_to_world(params, x[inside], y[inside], surface.height[inside]))
         assert uvz[:, 0].min() > 0 and uvz[:, 0].max() < kinect.WIDTH
         assert uvz[:, 1].min() > 0 and uvz[:, 1].max() < kinect.HEIGHT
 

@@ -73,7 +73,8 @@ def test_n_events_published_are_n_events_read_back_in_order_typed(bus, tmp_path:
                                                         topics.KINECT_DEPTH: 5}
     session = _metadata(tmp_path / "log.mcap")["session"]
     assert (session["scenario"], session["seed"], session["eventlog_version"]) == ("test", "7", __version__)
-    assert subprocess.run(["git", "-C", ROOT, "cat-file", "-e", f"{session['git_revision']}^{{commit}}"]).returncode == 0
+    revision = f"{session['git_revision']}^{{commit}}"
+    assert subprocess.run(["git", "-C", ROOT, "cat-file", "-e", revision]).returncode == 0
     recording = {t: json.loads(v) for t, v in _metadata(tmp_path / "log.mcap")[RECORDING_METADATA].items()}
     assert recording[topics.LASER_SAMPLE]["messages"] == 300
     assert recording[topics.KINECT_DEPTH]["bytes"] == sum(len(encode(e)) for t, e in events if t == topics.KINECT_DEPTH)
@@ -110,7 +111,8 @@ def test_bad_payloads_go_to_the_invalid_channel_with_topic_error_and_raw_bytes(b
     assert [(e.topic, e.payload) for e in invalid] == [(t, p) for t, p, *_ in bad]
     for event, (_, _, schema_name, _, reason) in zip(invalid, bad):
         assert event.schema == schema_name and reason in event.error
-    losses = {t["topic"]: t["losses"] for t in json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)["topics"]}
+    info = json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)
+    losses = {t["topic"]: t["losses"] for t in info["topics"]}
     assert losses == {topics.INVALID: {}, topics.LASER_SAMPLE: {"invalid": 4}, "eventlog/other": {"invalid": 1}}
 
 
@@ -146,7 +148,8 @@ def test_queue_full_drops_are_counted_exactly_and_shown_by_info(bus, cli, tmp_pa
     recording = json.loads(_metadata(tmp_path / "log.mcap")[RECORDING_METADATA][topics.KINECT_DEPTH])
     assert recording["dropped"] == 5
     assert "dropped 5" in cli("info", tmp_path / "log.mcap").ok().flat
-    losses = {t["topic"]: t["losses"] for t in json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)["topics"]}
+    info = json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)
+    losses = {t["topic"]: t["losses"] for t in info["topics"]}
     assert losses[topics.KINECT_DEPTH] == {"dropped": 5}
 
 

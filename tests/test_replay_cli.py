@@ -62,7 +62,8 @@ def test_a_parameter_changes_the_results(cli, recordings: list[Path], tmp_path: 
     (["--set", "laser.grasp.seed=\"x\""], "bad parameter"),
     (["--set", "bad"], "expected consumer.param=value"),
 ])
-def test_bad_consumers_and_parameters(cli, recordings: list[Path], tmp_path: Path, args: list[str], message: str) -> None:
+def test_bad_consumers_and_parameters(cli, recordings: list[Path], tmp_path: Path, args: list[str],
+                                      message: str) -> None:
     out = tmp_path / "out.mcap"
     assert message in cli("replay", recordings[0], "-o", out, *args).one_line_error()
     assert not out.exists() and not list(tmp_path.glob(".*partial"))

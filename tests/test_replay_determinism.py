@@ -56,7 +56,7 @@ def test_a_different_arrival_interleaving_gives_the_same_results(recording: Path
         events = list(reader.events())
     # The same events arriving topic by topic within each trial, instead of interleaved in time.
     trial_of, trial = [], -1
-    for topic, event in events:
+    for topic, _ in events:
         trial += topic == "eventlog/trial"
         trial_of.append(trial)
     shuffled = [e for _, _, e in sorted(zip(trial_of, [t for t, _ in events], events), key=lambda x: (x[0], x[1]))]

@@ -18,7 +18,7 @@ from eventlog.files.writer import LogWriter
 from schemas import Header, RawImage, TrialStart, topics
 from schemas.teach import BASELINE_GRASP, LAPEL_SCORES, TEACH_EVALUATION, TeachSkip, skipped_topic
 from tests.conftest import CliResult
-from tests.test_teach_chain import Events, model, of, run, session, setup_events, trial_events  # noqa: F401
+from tests.test_teach_chain import Events, of, run, session, setup_events, trial_events
 
 
 def skips(derived: Events, consumer: str) -> list[TeachSkip]:

@@ -141,8 +141,8 @@ def session(trials: int, seed: int, **kwargs: object) -> Events:
 FINDDD = FindddParams()
 
 
-@pytest.fixture(scope="module")
-def model() -> bytes:
+def train_model() -> bytes:
+    """A lapel model trained on three synthetic trials (the ``model`` fixture in conftest)."""
     labels = LabelParams(pixels=600)
     samples = [s for s in training_samples(session(3, seed=100), FINDDD, labels) if not isinstance(s, str)]
     assert len(samples) == 3

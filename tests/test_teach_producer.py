@@ -25,7 +25,8 @@ def evaluation() -> tuple[Events, Events, TeachEvaluation]:
     return events, derived, result
 
 
-def test_replayed_proposals_are_the_ones_the_user_started_from(evaluation: tuple[Events, Events, TeachEvaluation]) -> None:
+def test_replayed_proposals_are_the_ones_the_user_started_from(
+        evaluation: tuple[Events, Events, TeachEvaluation]) -> None:
     events, derived, _ = evaluation
     proposals = of(derived, BASELINE_GRASP)
     assert [p.trial for p in proposals] == list(range(30))

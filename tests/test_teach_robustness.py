@@ -22,7 +22,7 @@ from schemas import (
     topics,
 )
 from schemas.teach import BASELINE_GRASP
-from tests.test_teach_chain import chain, model, run, session  # noqa: F401
+from tests.test_teach_chain import chain, run, session
 
 H = Header(seq=0, stamp_ns=1, frame_id="kinect")
 floats = st.floats(allow_nan=True, allow_infinity=True, width=32)
@@ -72,14 +72,15 @@ def test_malformed_poses_and_hand_frames_never_raise(q: tuple[float, float, floa
     for consumer in (teleop, baseline):
         outputs = []
         for topic, event in [(topics.TRIAL, TrialStart(header=H, trial=0, scenario="teach")),
-                             (topics.KINECT_CALIBRATION, CameraCalibration(header=H, width=640, height=480,
-                                                                           K=[525, 0, 320, 0, 525, 240, 0, 0, 1], P=[])),
+                             (topics.KINECT_CALIBRATION,
+                              CameraCalibration(header=H, width=640, height=480,
+                                                K=[525, 0, 320, 0, 525, 240, 0, 0, 1], P=[])),
                              (topics.KINECT_POSE, msgspec.structs.replace(pose, child_frame_id="kinect")),
                              (BASELINE_GRASP, proposal), (topics.LEAP_POSE, pose), (topics.LEAP_HAND, frame),
                              (topics.LEAP_HAND, frame), (topics.LEAP_GESTURE, tap)]:
             if topic in consumer.inputs:
                 outputs += list(consumer.on_event(topic, event))
         outputs += list(consumer.finish())
-        for topic, event in outputs:
+        for _, event in outputs:
             # every output survives the log's JSON encoding (no NaN or infinity in a float field)
             assert msgspec.json.decode(msgspec.json.encode(event), type=type(event)) == event

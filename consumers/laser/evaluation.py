@@ -100,5 +100,6 @@ class LaserEvaluationConsumer(Consumer):
             ideal = seen[object_id] < self.params.ideal_trials_per_object
             populations["developer" if ideal else "subjects"].append(outcome)
             seen[object_id] += 1
-        return [(topics.LASER_EVALUATION, summarise(name, outcomes, self.header(topics.LASER_EVALUATION, self._last_ns)))
+        return [(topics.LASER_EVALUATION,
+                 summarise(name, outcomes, self.header(topics.LASER_EVALUATION, self._last_ns)))
                 for name, outcomes in populations.items() if outcomes]

@@ -33,7 +33,8 @@ TOOL_OFFSET = 0.08
 
 # link: (parent, joint origin in the parent frame, joint type, axis, shape, dims, shape centre, mass)
 _LINKS = (
-    (0, (ARM_FORWARD, 0.0, PLATFORM_HALF[2]), pb.JOINT_REVOLUTE, (0, 0, 1), pb.GEOM_CYLINDER, (0.06, 0.12), (0, 0, 0.06), 3.0),
+    (0, (ARM_FORWARD, 0.0, PLATFORM_HALF[2]), pb.JOINT_REVOLUTE, (0, 0, 1), pb.GEOM_CYLINDER, (0.06, 0.12),
+     (0, 0, 0.06), 3.0),
     (1, (0.0, 0.0, 0.12), pb.JOINT_REVOLUTE, (0, 1, 0), pb.GEOM_BOX, (0.035, 0.035, 0.2), (0, 0, 0.2), 3.0),
     (2, (0.0, 0.0, 0.40), pb.JOINT_REVOLUTE, (0, 1, 0), pb.GEOM_BOX, (0.03, 0.03, 0.175), (0, 0, 0.175), 2.0),
     (3, (0.0, 0.0, 0.35), pb.JOINT_REVOLUTE, (0, 0, 1), pb.GEOM_CYLINDER, (0.025, 0.05), (0, 0, 0.025), 0.8),

@@ -104,7 +104,8 @@ class TeachArm(Consumer):
                 self._reset(event.header.stamp_ns)
         elif self._trial < 0 or self._arm is None:
             return outputs
-        elif isinstance(event, GraspPoint) and event.source == "baseline" and event.trial == self._trial and event.found:
+        elif (isinstance(event, GraspPoint) and event.source == "baseline" and event.trial == self._trial
+              and event.found):
             target = down_pose(array(event.position) + [0.0, 0.0, self.params.grasp_height_m], event.theta)
             outputs += self._move(target, event.header.stamp_ns, round(self.params.move_s * 1e9), own=True)
         elif isinstance(event, RobotCommand) and event.robot == ROBOT and event.trial == self._trial:

@@ -197,7 +197,8 @@ class TeachEvaluator(TeachConsumer):
             not_found.append(len(predicted) - len(found))
         if not base:
             return None
-        return SplitStatistics(splits=len(base), baseline_mean_cm=float(np.mean(base)), baseline_std_cm=float(np.std(base)),
+        return SplitStatistics(splits=len(base), baseline_mean_cm=float(np.mean(base)),
+                               baseline_std_cm=float(np.std(base)),
                                var_mean_cm=float(np.mean(var)), var_std_cm=float(np.std(var)),
                                ratio_mean=float(np.mean(ratio)), ratio_std=float(np.std(ratio)),
                                var_not_found_mean=float(np.mean(not_found)),

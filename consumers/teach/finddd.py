@@ -74,7 +74,8 @@ def smooth_depth(depth: np.ndarray, radius: int) -> tuple[np.ndarray, np.ndarray
     return out, valid
 
 
-def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2, step: int = 2) -> tuple[np.ndarray, np.ndarray]:
+def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2,
+                    step: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Unit surface normals (H, W, 3) in the camera frame, turned towards the camera, and their
     validity mask (the pixel and its four difference neighbours have depth). The normals are a view of
     one (3, H, W) array: ``normals.transpose(2, 0, 1)`` is contiguous."""

@@ -79,7 +79,8 @@ def depth_surface(rng: np.random.Generator) -> np.ndarray:
     shirt = ((u - cu) / 220) ** 2 + ((v - cv) / 170) ** 2 < 1
     folds = 0.012 * np.sin(u / rng.uniform(25, 45) + v / rng.uniform(60, 90)) ** 2
     bumps = sum(rng.uniform(0.01, 0.04) * np.exp(-((u - rng.uniform(cu - 180, cu + 180)) ** 2 +
-                                                    (v - rng.uniform(cv - 140, cv + 140)) ** 2) / rng.uniform(800, 4000))
+                                                    (v - rng.uniform(cv - 140, cv + 140)) ** 2)
+                                                 / rng.uniform(800, 4000))
                 for _ in range(8))
     return np.where(shirt, z - 0.01 - folds - bumps, z)
 

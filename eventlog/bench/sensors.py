@@ -77,7 +77,8 @@ def _laser(seed: int) -> Callable[[int], bytes]:
     def payload(seq: int) -> bytes:
         t = seq / laser.RATE_HZ
         return encode(LaserSample(header=Header(seq=seq, stamp_ns=round(t * 1e9), frame_id="laser"),
-                                  pan_rad=round(0.3 * math.sin(0.4 * t), 5), tilt_rad=round(-0.5 + 0.1 * math.sin(t), 5),
+                                  pan_rad=round(0.3 * math.sin(0.4 * t), 5),
+                                  tilt_rad=round(-0.5 + 0.1 * math.sin(t), 5),
                                   range_m=round(0.9 + 0.05 * math.sin(2 * t) + float(rng.normal(0, 0.002)), 3)))
     return payload
 

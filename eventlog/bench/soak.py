@@ -99,7 +99,8 @@ def soak(minutes: float, workdir: Path, seed: int = 0) -> dict[str, Any]:
     try:
         _ready(recorder, "recording")
         publisher = subprocess.Popen([sys.executable, "-m", "eventlog.bench.sensors", "--connect", endpoint,
-                                      "--sensors", ",".join(SENSOR_SET), "--seconds", str(seconds), "--seed", str(seed)],
+                                      "--sensors", ",".join(SENSOR_SET), "--seconds", str(seconds),
+                                      "--seed", str(seed)],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         _ready(publisher, "publishing")
         times, rss, cpu = _monitor(psutil.Process(recorder.pid), publisher, seconds)
@@ -122,7 +123,8 @@ def soak(minutes: float, workdir: Path, seed: int = 0) -> dict[str, Any]:
     for topic, count in sorted(sent.items()):
         s = stats.get(topic, {})
         topics[topic] = {"sent": count, "recorded": s.get("messages", 0), "dropped": s.get("dropped", 0),
-                         "gaps": s.get("gaps", 0), "mean_payload_bytes": round(s.get("bytes", 0) / max(1, s.get("messages", 0))),
+                         "gaps": s.get("gaps", 0),
+                         "mean_payload_bytes": round(s.get("bytes", 0) / max(1, s.get("messages", 0))),
                          "rate_hz": round(count / seconds, 1)}
     drops = sum(t["dropped"] for t in topics.values())
     unaccounted = sum(t["sent"] - t["recorded"] - t["dropped"] for t in topics.values())

@@ -112,7 +112,8 @@ class Recorder:
         self._last_flush = time.monotonic()
         self.peak_queued_bytes = 0
         self._writer = LogWriter(self.output, size_limit=file_size_limit())
-        self._writer.reserve = metadata_size(RECORDING_METADATA, {}) + metadata_size(RECORDER_METADATA, {}) + RESERVE_SLACK
+        self._writer.reserve = (metadata_size(RECORDING_METADATA, {}) + metadata_size(RECORDER_METADATA, {})
+                                + RESERVE_SLACK)
         self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
         self._writer.flush()  # header and session on disk before any sample: a killed recorder leaves a valid start
         self._progress = session.declare_publisher(PROGRESS_KEY)
@@ -233,7 +234,8 @@ class Recorder:
     def _write(self, sample: _Sample) -> None:
         stats = self._stats(sample.key)
         if sample.key == topics.INVALID:
-            self._write_invalid(sample, stats, f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
+            self._write_invalid(sample, stats,
+                                f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
             return
         if sample.encoding != "json" or lookup(sample.schema) is None:
             reason = f"unknown schema {sample.schema!r}" if sample.encoding == "json" else \

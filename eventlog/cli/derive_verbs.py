@@ -148,8 +148,8 @@ def run(
     consumers: Annotated[str | None, typer.Option("--consumers", help="Comma-separated consumer names "
                                                       "(default: all).")] = None,
     settings: SetOpt = None,
-    listen: Listen = [],
-    connect: Connect = [],
+    listen: Listen = None,
+    connect: Connect = None,
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
 ) -> None:
     """Run consumers live: subscribe to their inputs on zenoh and publish their outputs back."""
@@ -223,7 +223,8 @@ def print_diff(report: dict) -> None:
         result = "same" if t["same"] else ("only in B" if not t["schema_a"] and not t["count_a"] else
                                            "only in A" if not t["schema_b"] and not t["count_b"] else
                                            "schema changed" if t["schema_changed"] else
-                                           f"{t['differing_messages']} differ" if t["differing_messages"] else "counts differ")
+                                           f"{t['differing_messages']} differ" if t["differing_messages"] else
+                                           "counts differ")
         first = t["first_difference"]
         where = f"seq {first['seq']} {first['field']}: {first['a']!r} -> {first['b']!r}" if first else ""
         table.add_row(t["topic"], str(t["count_a"]), str(t["count_b"]),

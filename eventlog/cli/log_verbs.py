@@ -23,8 +23,8 @@ if TYPE_CHECKING:
 def record(
     keyexprs: Annotated[list[str] | None, typer.Argument(help="Key expressions to record.")] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="MCAP file to write.")] = Path("session.mcap"),
-    listen: Listen = [],
-    connect: Connect = [],
+    listen: Listen = None,
+    connect: Connect = None,
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
     scenario: Annotated[str | None, typer.Option(help="Run simulated producers: teach or laser.")] = None,
@@ -97,8 +97,8 @@ def play(
     topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics.")] = None,
     loop: Annotated[bool, typer.Option("--loop", help="Start again at the end.")] = False,
     start: Annotated[float, typer.Option(help="Skip this many seconds from the start.")] = 0.0,
-    listen: Listen = [],
-    connect: Connect = [],
+    listen: Listen = None,
+    connect: Connect = None,
 ) -> None:
     """Publish a log back onto zenoh with its recorded timing (like ``ros2 bag play``)."""
     from eventlog.bus.player import play as play_log

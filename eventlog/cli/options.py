@@ -15,19 +15,19 @@ from eventlog.errors import EventlogError
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Record, replay, diff and view robot grasping experiments.")
 
-Listen = Annotated[list[str], typer.Option("--listen", help="zenoh endpoint to listen on (repeatable).")]
-Connect = Annotated[list[str], typer.Option("--connect", help="zenoh endpoint to connect to (repeatable).")]
+Listen = Annotated[list[str] | None, typer.Option("--listen", help="zenoh endpoint to listen on (repeatable).")]
+Connect = Annotated[list[str] | None, typer.Option("--connect", help="zenoh endpoint to connect to (repeatable).")]
 ConsumersOpt = Annotated[str | None, typer.Option("--consumers", help="Comma-separated consumer names "
                                                     "(default: all that the input feeds).")]
 SetOpt = Annotated[list[str] | None, typer.Option("--set", help="consumer.param=value (repeatable).")]
 
 
-def open_peer(listen: list[str], connect: list[str], *, listens: bool) -> zenoh.Session:
+def open_peer(listen: list[str] | None, connect: list[str] | None, *, listens: bool) -> zenoh.Session:
     """The verb's zenoh peer: where told, else listening (``record``) or connecting (``play``, ``run``)
     on the default loopback endpoint."""
     if not listen and not connect:
         listen, connect = ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
-    return open_session(listen, connect)
+    return open_session(listen or [], connect or [])
 
 
 def at_least(name: str, value: float, minimum: float) -> None:

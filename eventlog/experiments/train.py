@@ -64,7 +64,8 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
 
 @train_app.command("finddd")
 def finddd_command(
-    recordings: Annotated[list[Path], typer.Argument(help="Teach recordings with ShirtTruth.", exists=True, dir_okay=False)],
+    recordings: Annotated[list[Path], typer.Argument(help="Teach recordings with ShirtTruth.", exists=True,
+                                                     dir_okay=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model file to write (JSON).")],
     pixels: Annotated[int, typer.Option(help="Training pixels drawn per trial.")] = 1500,
     raise_mm: Annotated[float, typer.Option(help="Height above the shirt surface that labels a lapel pixel.")] = 4.0,

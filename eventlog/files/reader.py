@@ -228,7 +228,8 @@ class LogReader:
                         if channel is None:
                             raise ChunkError(f"message on unknown channel {channel_id}")
                         if (topics is not None and channel.topic not in topics) or \
-                                (start_ns is not None and log_time < start_ns) or (end_ns is not None and log_time >= end_ns):
+                                (start_ns is not None and log_time < start_ns) or \
+                                (end_ns is not None and log_time >= end_ns):
                             continue
                         rows.append((schemas.get(channel.schema_id), channel, log_time, sequence, publish_time, data))
                 rows.sort(key=_order)
@@ -296,7 +297,8 @@ def ends_with_magic(f: io.BufferedReader) -> bool:
 
 def _describe(error: BaseException) -> str:
     text = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-    if isinstance(error, (EOFError, EndOfFile, RecordLengthLimitExceeded)) or "EOF" in text or "unexpected end" in text.lower():
+    if isinstance(error, (EOFError, EndOfFile, RecordLengthLimitExceeded)) or "EOF" in text or \
+            "unexpected end" in text.lower():
         return CUT_SHORT
     if "crc" in text.lower():
         return f"damaged data: {text}"

@@ -66,7 +66,8 @@ def diff_logs(path_a: Path, path_b: Path, *, topics: Sequence[str] | None = None
             names = [t for t in names if t in set(topics)]
         diffs = []
         for topic in names:
-            d = TopicDiff(topic, schema_a=schemas_a.get(topic, ("", b""))[0], schema_b=schemas_b.get(topic, ("", b""))[0])
+            d = TopicDiff(topic, schema_a=schemas_a.get(topic, ("", b""))[0],
+                          schema_b=schemas_b.get(topic, ("", b""))[0])
             d.schema_changed = topic in schemas_a and topic in schemas_b and schemas_a[topic] != schemas_b[topic]
             _compare_messages(d, a.messages([topic], raw=True) if topic in schemas_a else iter(()),
                               b.messages([topic], raw=True) if topic in schemas_b else iter(()), tolerance)
@@ -95,7 +96,8 @@ def _compare_messages(d: TopicDiff, a: Iterator[LogMessage], b: Iterator[LogMess
         if first is not None:
             d.differing += 1
             if d.first is None:
-                d.first = {"seq": ma.sequence, "log_time": ma.log_time, "field": first[0].removeprefix("message.") or "(message)",
+                d.first = {"seq": ma.sequence, "log_time": ma.log_time,
+                           "field": first[0].removeprefix("message.") or "(message)",
                            "a": _short(first[1]), "b": _short(first[2])}
 
 
@@ -109,7 +111,8 @@ def _content(m: LogMessage) -> Any:
     return {"log_time": m.log_time, "message": m.data.hex()}
 
 
-def _differences(a: Any, b: Any, path: str, fields: dict[str, FieldDiff], tol: Tolerance) -> Iterator[tuple[str, Any, Any]]:
+def _differences(a: Any, b: Any, path: str, fields: dict[str, FieldDiff],
+                 tol: Tolerance) -> Iterator[tuple[str, Any, Any]]:
     """Every leaf where ``a`` and ``b`` differ beyond ``tol``; numeric leaves update ``fields``."""
     if _is_number(a) and _is_number(b):
         stats = fields.setdefault(_field_name(path), FieldDiff())

@@ -46,7 +46,8 @@ def load(names: Sequence[str] = ()) -> list[Golden]:
     goldens = [Golden(name, args) for name, args in entries.items()]
     unknown = set(names) - {g.name for g in goldens}
     if unknown:
-        raise EventlogError(f"no golden named {', '.join(sorted(unknown))} (known: {', '.join(g.name for g in goldens)})")
+        known = ", ".join(g.name for g in goldens)
+        raise EventlogError(f"no golden named {', '.join(sorted(unknown))} (known: {known})")
     return [g for g in goldens if not names or g.name in names]
 
 

@@ -103,7 +103,8 @@ def _topic_schemas(reader: LogReader) -> dict[str, str]:
         schema = contents.schemas.get(channel.schema_id)
         name = schema.name if schema else ""
         if found.setdefault(channel.topic, name) != name:
-            raise EventlogError(f"{reader.path}: topic {channel.topic} has two schemas, {found[channel.topic]} and {name}")
+            raise EventlogError(f"{reader.path}: topic {channel.topic} has two schemas, "
+                                f"{found[channel.topic]} and {name}")
     return found
 
 

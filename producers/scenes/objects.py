@@ -108,8 +108,10 @@ def _support(half: Vec3, x: float, y: float = 0.0) -> Part:
 
 
 def _catalogue() -> dict[str, ObjectSpec]:
-    white, red, blue, clear = (0.95, 0.95, 0.92, 1.0), (0.75, 0.15, 0.1, 1.0), (0.2, 0.3, 0.8, 1.0), (0.7, 0.85, 0.9, 1.0)
-    cup_handle = _rotated_z(ring(0.017, 0.025, 0.012, (0.046, 0.0, 0.05), white, 12, (-0.5 * math.pi, 0.5 * math.pi), "xz"), 2.6)
+    white, red = (0.95, 0.95, 0.92, 1.0), (0.75, 0.15, 0.1, 1.0)
+    blue, clear = (0.2, 0.3, 0.8, 1.0), (0.7, 0.85, 0.9, 1.0)
+    cup_handle = _rotated_z(ring(0.017, 0.025, 0.012, (0.046, 0.0, 0.05), white, 12,
+                                 (-0.5 * math.pi, 0.5 * math.pi), "xz"), 2.6)
     specs = [
         _spec("A", "coffee cup", 0.30, "right", "body side, avoiding the handle",
               (cylinder(0.041, 0.095, (0, 0, 0.0475), white), *cup_handle), _arc(0.041, 0.06)),
@@ -142,7 +144,8 @@ def _catalogue() -> dict[str, ObjectSpec]:
                (0.02, 0.055, 0.025), (0.0, 0.055, 0.025), (-0.02, 0.055, 0.025)),
               view_yaw=-0.5, friction=1.2),
         _spec("H", "gummed tape", 0.20, "left", "vertical L over the top rim and down the outer face",
-              ring(0.038, 0.05, 0.05, (0, 0, 0.025), (0.75, 0.6, 0.4, 1.0), 16, (-math.pi / 16, 2 * math.pi - math.pi / 16)),
+              ring(0.038, 0.05, 0.05, (0, 0, 0.025), (0.75, 0.6, 0.4, 1.0), 16,
+                   (-math.pi / 16, 2 * math.pi - math.pi / 16)),
               ((0.039, 0.0, 0.05), (0.044, 0.0, 0.05), (0.0495, 0.0, 0.05), (0.0495, 0.0, 0.038),
                (0.0495, 0.0, 0.026), (0.0495, 0.0, 0.014))),
         _spec("I", "measuring tape", 0.20, "left", "horizontal L over the front and the thin right face",

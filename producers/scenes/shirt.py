@@ -136,7 +136,8 @@ def _collar(x: np.ndarray, y: np.ndarray, buttons: int) -> tuple[np.ndarray, np.
     on = (t >= 0.0) & (t <= 1.0) & (phi <= tip + 0.12 * math.pi * np.clip(t, 0.0, 1.0))
     rise = np.sin(0.5 * math.pi * np.clip(t / 0.02, 0.0, 1.0))
     fall = np.cos(0.5 * math.pi * np.clip((t - 0.25) / 0.75, 0.0, 1.0)) ** 2
-    profile = np.where(t < 0.25, INNER_HEIGHT + (top - INNER_HEIGHT) * rise, COLLAR_LEAF_HEIGHT + (top - COLLAR_LEAF_HEIGHT) * fall)
+    profile = np.where(t < 0.25, INNER_HEIGHT + (top - INNER_HEIGHT) * rise,
+                       COLLAR_LEAF_HEIGHT + (top - COLLAR_LEAF_HEIGHT) * fall)
     return np.where(on, profile, 0.0), on, rho < 1.0
 
 
@@ -229,7 +230,8 @@ def surface_height(surface: ShirtSurface, x: float, y: float) -> float:
     i, j = int(math.floor(fy)), int(math.floor(fx))
     ty, tx = fy - i, fx - j
     h = surface.height
-    return float((1 - ty) * ((1 - tx) * h[i, j] + tx * h[i, j + 1]) + ty * ((1 - tx) * h[i + 1, j] + tx * h[i + 1, j + 1]))
+    return float((1 - ty) * ((1 - tx) * h[i, j] + tx * h[i, j + 1])
+                 + ty * ((1 - tx) * h[i + 1, j] + tx * h[i + 1, j + 1]))
 
 
 def good_grasp(params: ShirtParams, surface: ShirtSurface) -> tuple[np.ndarray, float]:
