@@ -11,7 +11,12 @@ from .base import Consumer, Output
 
 
 class GraphError(ValueError):
-    """The consumers cannot be wired: two write one topic, or they read each other in a cycle."""
+    """The consumers cannot be wired (two write one topic, they read each other in a cycle), or one of them
+    wrote what it did not declare; ``consumer`` names the one at fault when there is one."""
+
+    def __init__(self, message: str, consumer: str = ""):
+        super().__init__(message)
+        self.consumer = consumer
 
 
 class ConsumerGraph:
@@ -68,10 +73,11 @@ def _checked(consumer: Consumer, outputs: Iterable[Output]) -> list[Output]:
     for topic, event in outputs:
         schema = consumer.outputs.get(topic)
         if schema is None:
-            raise GraphError(f"consumer {consumer.name} wrote {type(event).__name__} on undeclared topic {topic}")
+            raise GraphError(f"consumer {consumer.name} wrote {type(event).__name__} on undeclared topic {topic}",
+                             consumer.name)
         if type(event) is not schema:
             raise GraphError(f"consumer {consumer.name} wrote {type(event).__name__} on {topic}, "
-                             f"declared as {schema.__name__}")
+                             f"declared as {schema.__name__}", consumer.name)
     return outputs
 
 

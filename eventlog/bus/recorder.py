@@ -21,10 +21,10 @@ import zenoh
 from eventlog.bus.latency import LatencyHistogram
 from eventlog.bus.session import KEY_ROOT, schema_of
 from eventlog.errors import EventlogError
-from eventlog.files.codec import decode, encode
+from eventlog.files.codec import decode, encode, event_type
 from eventlog.files.size import SizeLimitReached, file_size_limit, metadata_size
 from eventlog.files.writer import LogWriter, session_metadata
-from schemas import Header, InvalidMessage, lookup, topics
+from schemas import Header, InvalidMessage, topics
 
 QUEUE_BYTES = 256 * 1024 * 1024
 """Bound on the payload bytes waiting for the disk; past it samples are dropped and counted."""
@@ -237,7 +237,7 @@ class Recorder:
             self._write_invalid(sample, stats,
                                 f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
             return
-        if sample.encoding != "json" or lookup(sample.schema) is None:
+        if sample.encoding != "json" or event_type(sample.schema) is None:
             reason = f"unknown schema {sample.schema!r}" if sample.encoding == "json" else \
                 f"unsupported encoding {sample.encoding!r}"
             self._write_invalid(sample, stats, reason)

@@ -38,6 +38,14 @@ def open_session(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> zen
         raise EventlogError(f"cannot open a zenoh session on {where}: {e}") from None
 
 
+def open_peer_session(listen: Sequence[str], connect: Sequence[str], *, listens: bool) -> zenoh.Session:
+    """A peer where told, else listening (recorders) or connecting (publishers, players, live consumers)
+    on the default loopback endpoint."""
+    if not listen and not connect:
+        listen, connect = ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
+    return open_session(listen, connect)
+
+
 def encoding_for(schema: str, message_encoding: str = "json") -> zenoh.Encoding:
     """The zenoh encoding that carries a schema name: ``application/json;<schema>``."""
     base = zenoh.Encoding.APPLICATION_JSON if message_encoding == "json" else zenoh.Encoding(message_encoding)

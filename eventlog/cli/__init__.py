@@ -5,16 +5,23 @@ from __future__ import annotations
 import os
 import sys
 
+from eventlog.quiet_import import import_silently
+
+# pybullet prints its build time on stderr when first imported; load it quietly here, once, so that every
+# command's output (one-line errors, JSON) stays clean.
+import_silently("pybullet")
+
 # Importing the verb modules registers their commands, listed by --help in this order.
-from eventlog.cli import (
+from eventlog.cli import (  # noqa: E402
     bench_verbs,  # noqa: F401
     derive_verbs,  # noqa: F401
     experiment_verbs,  # noqa: F401
+    export_verbs,  # noqa: F401
     golden_verbs,  # noqa: F401
     log_verbs,  # noqa: F401, I001
 )
-from eventlog.cli.options import app
-from eventlog.errors import EventlogError
+from eventlog.cli.options import app  # noqa: E402
+from eventlog.errors import EventlogError  # noqa: E402
 
 __all__ = ["app", "main"]
 

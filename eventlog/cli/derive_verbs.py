@@ -153,11 +153,10 @@ def run(
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
 ) -> None:
     """Run consumers live: subscribe to their inputs on zenoh and publish their outputs back."""
-    from consumers import CONSUMERS
-    from eventlog.runtime.consumer_specs import parse_settings, specs_for
+    from eventlog.runtime.consumer_specs import all_consumers, parse_settings, specs_for
     from eventlog.runtime.live import run_live
 
-    specs = specs_for(consumers.split(",") if consumers else sorted(CONSUMERS), parse_settings(settings or []))
+    specs = specs_for(consumers.split(",") if consumers else sorted(all_consumers()), parse_settings(settings or []))
     stop = stop_on_signals()
     if duration is not None:
         at_least("--duration", duration, 0)
@@ -181,16 +180,31 @@ def diff(
     rtol: Annotated[float, typer.Option(help="Relative tolerance for numbers.")] = 0.0,
     atol: Annotated[float, typer.Option(help="Absolute tolerance for numbers.")] = 0.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    report_kind: Annotated[str | None, typer.Option("--report", help="Also write a report for CI: junit "
+                                                    "(a test per topic) or markdown (a table).")] = None,
+    report_file: Annotated[Path | None, typer.Option("-o", "--output", help="The report file (with --report).")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing report.")] = False,
 ) -> None:
     """Compare two files topic by topic. Exit 0 = same within tolerance, 1 = different, 2 = error."""
+    from eventlog.files.output import atomic_output, check_output
     from eventlog.runtime.diff import Tolerance, diff_logs, to_json
+    from eventlog.runtime.diff_report import REPORTS, render
 
     at_least("--rtol", rtol, 0)
     at_least("--atol", atol, 0)
+    if (report_kind is None) != (report_file is None):
+        raise EventlogError("--report and -o go together: --report junit|markdown -o FILE")
+    if report_kind is not None and report_kind not in REPORTS:
+        raise EventlogError(f"--report must be one of {', '.join(REPORTS)}, not {report_kind!r}")
+    if report_file is not None:
+        check_output(report_file, force=force)
     diffs = diff_logs(a, b, topics=topics, tolerance=Tolerance(rtol=rtol, atol=atol))
     if topics and not diffs:
         raise EventlogError(f"no topic of {a} or {b} matches {', '.join(topics)}")
     report = to_json(diffs)
+    if report_kind is not None and report_file is not None:
+        with atomic_output(report_file, force=force) as tmp:
+            tmp.write_bytes(render(report_kind, report, str(a), str(b)))
     if as_json:
         out.print_json(json.dumps(report))
     else:
@@ -216,19 +230,15 @@ def view(
 
 def print_diff(report: dict) -> None:
     """The readable diff table, then the first difference and the field statistics of each changed topic."""
+    from eventlog.runtime.diff_report import first_difference, outcome
+
     table = Table()
     for column in ("topic", "A", "B", "result", "first difference"):
         table.add_column(column, justify="right" if column in ("A", "B") else "left")
     for t in report["topics"]:
-        result = "same" if t["same"] else ("only in B" if not t["schema_a"] and not t["count_a"] else
-                                           "only in A" if not t["schema_b"] and not t["count_b"] else
-                                           "schema changed" if t["schema_changed"] else
-                                           f"{t['differing_messages']} differ" if t["differing_messages"] else
-                                           "counts differ")
-        first = t["first_difference"]
-        where = f"seq {first['seq']} {first['field']}: {first['a']!r} -> {first['b']!r}" if first else ""
+        result = outcome(t)
         table.add_row(t["topic"], str(t["count_a"]), str(t["count_b"]),
-                      result if t["same"] else f"[red]{result}[/]", where)
+                      result if t["same"] else f"[red]{result}[/]", first_difference(t))
     out.print(table)
     for t in report["topics"]:
         if not t["same"] and t["fields"]:

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 import zenoh
 
-from eventlog.bus.session import DEFAULT_LISTEN, open_session
+from eventlog.bus.session import open_peer_session
 from eventlog.errors import EventlogError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -25,9 +25,7 @@ SetOpt = Annotated[list[str] | None, typer.Option("--set", help="consumer.param=
 def open_peer(listen: list[str] | None, connect: list[str] | None, *, listens: bool) -> zenoh.Session:
     """The verb's zenoh peer: where told, else listening (``record``) or connecting (``play``, ``run``)
     on the default loopback endpoint."""
-    if not listen and not connect:
-        listen, connect = ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
-    return open_session(listen or [], connect or [])
+    return open_peer_session(listen or [], connect or [], listens=listens)
 
 
 def at_least(name: str, value: float, minimum: float) -> None:

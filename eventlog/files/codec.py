@@ -7,6 +7,7 @@ from typing import Any
 
 import msgspec
 
+from eventlog import plugins
 from schemas import Event, lookup
 
 _encoder = msgspec.json.Encoder()
@@ -18,10 +19,16 @@ def encode(event: Event) -> bytes:
     return _encoder.encode(event)
 
 
+def event_type(schema: str) -> type[Event] | None:
+    """The Struct registered under a schema name, built-in or from a plugin, or None when unknown."""
+    plugins.load_schemas()
+    return lookup(schema)
+
+
 @cache
 def _decoder(schema: str) -> msgspec.json.Decoder | None:
-    event_type = lookup(schema)
-    return None if event_type is None else msgspec.json.Decoder(event_type)
+    known = event_type(schema)
+    return None if known is None else msgspec.json.Decoder(known)
 
 
 def decode(schema: str, data: bytes) -> Event | dict[str, Any]:

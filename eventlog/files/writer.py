@@ -15,9 +15,9 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from eventlog import __version__
 from eventlog.errors import EventlogError
-from eventlog.files.codec import encode
+from eventlog.files.codec import encode, event_type
 from eventlog.files.size import SizeBudget, SizeLimitReached
-from schemas import Event, json_schema, lookup
+from schemas import Event, json_schema
 
 PROFILE = "eventlog"
 LIBRARY = f"eventlog {__version__}"
@@ -73,9 +73,9 @@ class LogWriter:
                 raise EventlogError(f"topic {topic} is written with schema {known[1]} and {schema}")
             return known[0]
         if schema_data is None:
-            event_type = lookup(schema)
-            schema_data = b"" if event_type is None else _schema_bytes(event_type)
-            schema_encoding = schema_encoding if event_type is not None else ""
+            known = event_type(schema)
+            schema_data = b"" if known is None else _schema_bytes(known)
+            schema_encoding = schema_encoding if known is not None else ""
         key = (schema, schema_encoding, schema_data)
         schema_id = self._schemas.get(key)
         if schema_id is None and (schema or schema_data):

@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import msgspec
 
-from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError
-from eventlog.errors import EventlogError
-from schemas import topics
+from eventlog.quiet_import import import_silently
+
+import_silently("pybullet")  # the robot consumers load it; its build banner would garble output
+
+from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError  # noqa: E402
+from eventlog import plugins  # noqa: E402
+from eventlog.errors import EventlogError  # noqa: E402
+from schemas import topics  # noqa: E402
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
@@ -30,6 +36,15 @@ class ConsumerSpec:
 
     def file_hashes(self) -> dict[str, str]:
         return {name: hashlib.sha256(data).hexdigest() for name, data in sorted(self.files.items())}
+
+    def provenance(self) -> dict[str, object]:
+        """The consumer's version, parameter and file hashes, and the plugin package it comes from, if any."""
+        record: dict[str, object] = {"version": self.cls.version, "params_sha256": self.params_hash,
+                                     "files_sha256": self.file_hashes()}
+        plugin = plugins.CONSUMER_ORIGIN.get(self.cls.name)
+        if plugin is not None:
+            record["plugin"] = {"package": plugin.package, "version": plugin.version}
+        return record
 
     def build(self) -> Consumer:
         return self.cls(self.params, self.files)
@@ -55,9 +70,16 @@ def parse_settings(settings: Iterable[str]) -> dict[str, dict[str, object]]:
     return parsed
 
 
+def all_consumers() -> dict[str, type[Consumer]]:
+    """Every consumer, built-in or from a plugin, by name."""
+    plugins.load_consumers()
+    return CONSUMERS
+
+
 def specs_for(names: Sequence[str] | None, settings: dict[str, dict[str, object]],
               available_topics: Iterable[str] = ()) -> list[ConsumerSpec]:
     """The consumers named (all that can run on ``available_topics`` when None), with parameters set."""
+    all_consumers()
     for name in settings:
         if name not in CONSUMERS:
             raise EventlogError(f"--set {name}.…: no consumer named {name} ({known()})")
@@ -80,6 +102,7 @@ def default_consumers(available: set[str]) -> list[str]:
 
     Trial markers, which every scenario carries, do not on their own pull a consumer in.
     """
+    all_consumers()
     chosen: list[str] = []
     reachable = set(available) - {topics.TRIAL}
     grew = True
@@ -122,6 +145,17 @@ def build_graph(specs: Sequence[ConsumerSpec]) -> ConsumerGraph:
     """The wired graph of freshly built consumers."""
     try:
         return ConsumerGraph([spec.build() for spec in specs])
-    except (GraphError, ValueError) as e:
+    except GraphError as e:
+        raise EventlogError(f"{e}{plugins.origin_note(e.consumer)}") from None
+    except ValueError as e:
         raise EventlogError(str(e)) from None
+
+
+@contextmanager
+def consumer_errors() -> Iterator[None]:
+    """A consumer that writes what it did not declare, as a one-line error naming its plugin."""
+    try:
+        yield
+    except GraphError as e:
+        raise EventlogError(f"{e}{plugins.origin_note(e.consumer)}") from None
 

@@ -11,7 +11,7 @@ import zenoh
 
 from eventlog.bus.session import EventPublisher, schema_of
 from eventlog.files.codec import decode
-from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph
+from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from schemas import Event
 
 
@@ -20,6 +20,11 @@ def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: thread
 
     Events are fed one at a time from a single thread, in the order they arrive.
     """
+    with consumer_errors():
+        return _run(session, specs, stop)
+
+
+def _run(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: threading.Event) -> dict[str, int]:
     graph = build_graph(specs)
     inbox: queue.Queue[tuple[str, str, bytes]] = queue.Queue()
     publisher = EventPublisher(session)

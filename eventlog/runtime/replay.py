@@ -20,7 +20,7 @@ from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
-from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph
+from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 
 PROVENANCE = "provenance"
 
@@ -47,9 +47,7 @@ def provenance(input_path: Path, specs: Sequence[ConsumerSpec]) -> dict[str, str
     """What a results file was derived from: the input's hash, each consumer's version and parameters."""
     record = {"input_sha256": sha256_of(input_path), "input_name": input_path.name, "eventlog_version": __version__}
     for spec in specs:
-        record[f"consumer.{spec.cls.name}"] = json.dumps(
-            {"version": spec.cls.version, "params_sha256": spec.params_hash, "files_sha256": spec.file_hashes()},
-            sort_keys=True)
+        record[f"consumer.{spec.cls.name}"] = json.dumps(spec.provenance(), sort_keys=True)
     return record
 
 
@@ -72,7 +70,7 @@ def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *
         schemas = _topic_schemas(reader)
         events_in = events_out = 0
         first = last = None
-        with atomic_output(output, force=force) as tmp, LogWriter(tmp) as writer:
+        with atomic_output(output, force=force) as tmp, LogWriter(tmp) as writer, consumer_errors():
             writer.metadata(PROVENANCE, provenance(input_path, specs))
             for topic, schema in sorted(graph.output_schemas.items()):
                 writer.channel(topic, schema.__schema__)

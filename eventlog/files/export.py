@@ -1,0 +1,183 @@
+"""Export: a log as one table per topic (Parquet or CSV) with ``log_time`` and the events' flattened fields.
+
+Nested structs become dotted columns (``palm_position.x``); lists stay lists (JSON text in CSV);
+bytes fields (image pixels) are left out unless asked for, inline (Parquet) or as files beside the
+tables. Tables are written in batches of bounded rows and bytes, so memory stays bounded.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import msgspec
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pa_csv
+import pyarrow.parquet as pq
+
+from eventlog.errors import EventlogError
+from eventlog.files.output import check_output
+from eventlog.files.reader import LogMessage, LogReader
+
+FORMATS = ("parquet", "csv")
+IMAGE_MODES = ("none", "inline", "files")
+BATCH_ROWS = 4096
+BATCH_BYTES = 16 * 1024 * 1024
+"""A topic's pending rows are written once they reach this many rows or message bytes."""
+_PIXELS = {"mono8": (np.uint8, 1), "8UC1": (np.uint8, 1), "rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3),
+           "rgba8": (np.uint8, 4), "mono16": (np.uint16, 1), "16UC1": (np.uint16, 1), "32FC1": (np.float32, 1)}
+
+
+def flatten(value: Any, prefix: str = "", out: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Nested dicts -> one dict with dotted keys; lists and leaves are kept as they are."""
+    out = {} if out is None else out
+    for key, item in value.items():
+        name = f"{prefix}{key}"
+        if isinstance(item, dict):
+            flatten(item, f"{name}.", out)
+        else:
+            out[name] = item
+    return out
+
+
+def row_of(message: LogMessage, images: str = "none", image_dir: Path | None = None) -> dict[str, Any]:
+    """One table row: ``log_time`` and the message's flattened fields, bytes fields as ``images`` says."""
+    event = message.event
+    content = msgspec.to_builtins(event, builtin_types=(bytes,)) if isinstance(event, msgspec.Struct) else event
+    if not isinstance(content, dict):
+        content = {"value": content if content is not None else message.data}
+    row = {"log_time": message.log_time}
+    for key, value in flatten(content).items():
+        if isinstance(value, (bytes, bytearray)):
+            if images == "none":
+                continue
+            if images == "files":
+                value = _write_blob(image_dir, message, key, bytes(value))
+        row[key] = value
+    return row
+
+
+def _write_blob(folder: Path | None, message: LogMessage, key: str, data: bytes) -> str:
+    assert folder is not None
+    name = f"{table_name(message.topic)}/{message.log_time}-{message.sequence}.{key}.bin"
+    (folder / name).parent.mkdir(parents=True, exist_ok=True)
+    (folder / name).write_bytes(data)
+    return name
+
+
+def table_name(topic: str) -> str:
+    """A topic's file stem: ``eventlog/laser/sample`` -> ``eventlog.laser.sample``."""
+    return topic.strip("/").replace("/", ".") or "_"
+
+
+def table_of(messages: Iterable[LogMessage], *, images: bool = False) -> pa.Table:
+    """The messages of one topic as one Arrow table (in memory)."""
+    rows = [row_of(m, "inline" if images else "none") for m in messages]
+    return pa.Table.from_pylist(rows) if rows else pa.table({"log_time": pa.array([], pa.int64())})
+
+
+def image_array(event: Any, topic: str) -> np.ndarray:
+    """The pixels of a ``foxglove.RawImage`` as a height x width (x channels) array."""
+    encoding = getattr(event, "encoding", None)
+    if encoding not in _PIXELS:
+        raise EventlogError(f"{topic}: not a raw image of a known encoding ({encoding!r})")
+    dtype, channels = _PIXELS[encoding]
+    row_bytes = event.width * channels * np.dtype(dtype).itemsize
+    if event.step < row_bytes or len(event.data) < event.step * event.height:
+        raise EventlogError(f"{topic}: image {event.header.seq} holds fewer bytes than its size says")
+    rows = np.frombuffer(event.data, np.uint8)[:event.step * event.height].reshape(event.height, event.step)
+    pixels = rows[:, :row_bytes].copy().view(dtype)
+    return pixels.reshape(event.height, event.width, channels) if channels > 1 else pixels
+
+
+@dataclass
+class _Table:
+    """One topic's output: its writer, once the first batch fixed the columns, and the rows pending."""
+
+    path: Path
+    fmt: str
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    pending_bytes: int = 0
+    written: int = 0
+    writer: Any = None
+    schema: pa.Schema | None = None
+
+    def add(self, row: dict[str, Any], size: int) -> None:
+        self.rows.append(row)
+        self.pending_bytes += size
+        if len(self.rows) >= BATCH_ROWS or self.pending_bytes >= BATCH_BYTES:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self.rows:
+            return
+        rows = [_csv_cells(r) for r in self.rows] if self.fmt == "csv" else self.rows
+        try:
+            batch = pa.Table.from_pylist(rows, schema=self.schema)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, KeyError) as e:
+            raise EventlogError(f"{self.path.name}: the fields' types change between messages ({e})") from None
+        if self.writer is None:
+            self._open(batch.schema)
+        self.writer.write_table(batch)
+        self.written += len(self.rows)
+        self.rows, self.pending_bytes = [], 0
+
+    def close(self) -> None:
+        self.flush()
+        if self.writer is None:  # a topic without messages still gets its (empty) table
+            self._open(pa.schema([("log_time", pa.int64())]))
+        self.writer.close()
+
+    def _open(self, schema: pa.Schema) -> None:
+        self.schema = schema
+        self.writer = pq.ParquetWriter(self.path, schema) if self.fmt == "parquet" else pa_csv.CSVWriter(self.path,
+                                                                                                         schema)
+
+
+def _csv_cells(row: dict[str, Any]) -> dict[str, Any]:
+    return {k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in row.items()}
+
+
+@dataclass(frozen=True)
+class Exported:
+    """One table written: its topic, file and row count."""
+
+    topic: str
+    path: str
+    rows: int
+
+
+def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topics: Sequence[str] | None = None,
+           images: str = "none", force: bool = False) -> list[Exported]:
+    """Write one table per topic of ``source`` into ``folder`` (created if missing); return what was written."""
+    if fmt not in FORMATS:
+        raise EventlogError(f"--format must be one of {', '.join(FORMATS)}, not {fmt!r}")
+    if images not in IMAGE_MODES:
+        raise EventlogError(f"--images must be one of {', '.join(IMAGE_MODES)}, not {images!r}")
+    if fmt == "csv" and images == "inline":
+        raise EventlogError("--images inline needs --format parquet (CSV has no binary cells); use --images files")
+    folder = Path(folder)
+    with LogReader(source) as reader:
+        available = sorted({c.topic for c in reader.contents.channels.values()})
+        unknown = sorted(set(topics or ()) - set(available))
+        if unknown:
+            raise EventlogError(f"{source}: no topic {', '.join(unknown)} (topics: {', '.join(available)})")
+        if folder.exists() and not folder.is_dir():
+            raise EventlogError(f"{folder}: is not a directory")
+        if not folder.parent.exists():
+            raise EventlogError(f"{folder.parent}: no such directory")
+        folder.mkdir(exist_ok=True)
+        chosen = list(topics) if topics else available
+        tables = {t: _Table(check_output(folder / f"{table_name(t)}.{fmt}", force=force), fmt) for t in chosen}
+        try:
+            for message in reader.messages(chosen):
+                tables[message.topic].add(row_of(message, images, folder), len(message.data))
+        finally:
+            for table in tables.values():
+                table.close()
+        return [Exported(t, str(table.path), table.written) for t, table in tables.items()]
+

@@ -1,0 +1,59 @@
+"""Publishing events from a lab's own process: one topic, one schema, on a zenoh peer like the CLI's."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import zenoh
+
+from eventlog.bus.session import EventPublisher, open_peer_session
+from eventlog.errors import EventlogError
+from schemas import Event, Header
+
+
+class Publisher:
+    """Publishes events of one ``schema`` on ``topic``.
+
+    Without ``listen``/``connect`` (or a ``session``) it connects to the default loopback endpoint the
+    recorder listens on, as ``eventlog play`` and ``eventlog run`` do. ``header(stamp_ns)`` numbers the
+    events it stamps.
+    """
+
+    def __init__(self, topic: str, schema: type[Event], *, connect: Sequence[str] = (), listen: Sequence[str] = (),
+                 session: zenoh.Session | None = None):
+        if not isinstance(schema, type) or not issubclass(schema, Event):
+            raise EventlogError(f"{schema!r} is not an event schema (a subclass of schemas.Event)")
+        if not topic or "*" in topic or topic.startswith("/") or topic.endswith("/"):
+            raise EventlogError(f"{topic!r}: not a topic (a zenoh key like lab/thermometer)")
+        self.topic, self.schema = topic, schema
+        self._own = session is None
+        self._session = open_peer_session(listen, connect, listens=False) if session is None else session
+        self._publisher = EventPublisher(self._session)
+        self._seq = 0
+
+    @property
+    def session(self) -> zenoh.Session:
+        return self._session
+
+    def header(self, stamp_ns: int, frame_id: str = "") -> Header:
+        """The next header: sequence numbers from 0, the given simulated (or sensor) stamp."""
+        header = Header(seq=self._seq, stamp_ns=stamp_ns, frame_id=frame_id)
+        self._seq += 1
+        return header
+
+    def publish(self, event: Event) -> int:
+        """Put one event; return the payload bytes sent."""
+        if type(event) is not self.schema:
+            raise EventlogError(f"{self.topic} carries {self.schema.__schema__}, not {type(event).__name__}")
+        return self._publisher.publish(self.topic, event)
+
+    def close(self) -> None:
+        self._publisher.close()
+        if self._own:
+            self._session.close()
+
+    def __enter__(self) -> Publisher:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

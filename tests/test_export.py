@@ -1,0 +1,89 @@
+"""``eventlog export`` and ``log.to_arrow``: one table per topic, flattened fields, images kept out or referenced."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+import eventlog
+from eventlog.files import export as export_module
+from schemas import Header, RawImage, topics
+from tests.log_support import stream, write_log
+
+
+def _image(seq: int) -> RawImage:
+    pixels = (np.arange(12, dtype=np.uint16).reshape(3, 4) + seq).tobytes()
+    return RawImage(header=Header(seq=seq, stamp_ns=1_000 + seq, frame_id="kinect"), width=4, height=3,
+                    encoding="16UC1", step=8, data=pixels)
+
+
+def test_parquet_tables_hold_flattened_fields_and_log_time(cli, tmp_path: Path) -> None:
+    path = write_log(tmp_path / "a.mcap", stream(30, 1_000_000))
+    cli("export", path, "-o", tmp_path / "out").ok()
+    samples = pq.read_table(tmp_path / "out" / "eventlog.laser.sample.parquet")
+    assert samples.num_rows == 30
+    assert samples.column_names == ["log_time", "header.seq", "header.stamp_ns", "header.frame_id", "pan_rad",
+                                    "tilt_rad", "range_m"]
+    gestures = pd.read_parquet(tmp_path / "out" / "eventlog.leap.gesture.parquet")
+    assert list(gestures["position.z"]) == [0.0, 1.0, 2.0]
+    assert (gestures["log_time"] == gestures["header.stamp_ns"]).all()
+
+
+def test_images_are_left_out_inline_or_written_as_files(cli, tmp_path: Path) -> None:
+    path = write_log(tmp_path / "i.mcap", [(topics.KINECT_DEPTH, _image(s)) for s in range(3)])
+    cli("export", path, "-o", tmp_path / "none").ok()
+    assert "data" not in pq.read_table(tmp_path / "none" / "eventlog.kinect.depth.parquet").column_names
+    cli("export", path, "-o", tmp_path / "inline", "--images", "inline").ok()
+    inline = pq.read_table(tmp_path / "inline" / "eventlog.kinect.depth.parquet")
+    assert inline.column("data").to_pylist()[2] == _image(2).data
+    cli("export", path, "-o", tmp_path / "csv", "--format", "csv", "--images", "files").ok()
+    frame = pd.read_csv(tmp_path / "csv" / "eventlog.kinect.depth.csv")
+    assert (tmp_path / "csv" / frame["data"][1]).read_bytes() == _image(1).data
+    with eventlog.open(path) as log:
+        stamps, pixels = zip(*log.images(topics.KINECT_DEPTH))
+        assert pixels[2].shape == (3, 4) and pixels[2].dtype == np.uint16 and pixels[2][2, 3] == 13
+        assert log.to_arrow(topics.KINECT_DEPTH, images=True).column("data").to_pylist()[0] == _image(0).data
+
+
+def test_lists_are_json_in_csv(cli, tmp_path: Path) -> None:
+    from schemas import CameraCalibration
+
+    calibration = CameraCalibration(header=Header(seq=0, stamp_ns=5), width=4, height=3, K=[1.0] * 9, P=[2.0] * 12)
+    path = write_log(tmp_path / "c.mcap", [(topics.KINECT_CALIBRATION, calibration)])
+    cli("export", path, "-o", tmp_path / "out", "--format", "csv").ok()
+    frame = pd.read_csv(tmp_path / "out" / "eventlog.kinect.calibration.csv")
+    assert json.loads(frame["K"][0]) == [1.0] * 9
+
+
+def test_batches_are_bounded_and_tables_streamed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(export_module, "BATCH_ROWS", 7)
+    path = write_log(tmp_path / "a.mcap", stream(50, 1_000_000))
+    written = export_module.export(path, tmp_path / "out", topics=[topics.LASER_SAMPLE])
+    assert [(w.topic, w.rows) for w in written] == [(topics.LASER_SAMPLE, 50)]
+    parquet = pq.ParquetFile(tmp_path / "out" / "eventlog.laser.sample.parquet")
+    assert parquet.metadata.num_row_groups == 8  # 7 full batches of 7 and the last one
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--format", "xlsx"], "--format must be one of parquet, csv"),
+    (["--images", "all"], "--images must be one of none, inline, files"),
+    (["--format", "csv", "--images", "inline"], "needs --format parquet"),
+    (["--topics", "nope"], "no topic nope"),
+])
+def test_bad_options_are_one_line_errors(cli, tmp_path: Path, args: list[str], message: str) -> None:
+    path = write_log(tmp_path / "a.mcap", stream(3, 1_000_000))
+    assert message in cli("export", path, "-o", tmp_path / "out", *args).one_line_error()
+
+
+def test_existing_tables_are_kept_without_force(cli, tmp_path: Path) -> None:
+    path = write_log(tmp_path / "a.mcap", stream(3, 1_000_000))
+    cli("export", path, "-o", tmp_path / "out").ok()
+    assert "already exists" in cli("export", path, "-o", tmp_path / "out").one_line_error()
+    cli("export", path, "-o", tmp_path / "out", "--force").ok()
+    (tmp_path / "file").write_text("x")
+    assert "is not a directory" in cli("export", path, "-o", tmp_path / "file").one_line_error()
