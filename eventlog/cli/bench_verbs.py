@@ -70,6 +70,18 @@ def bench_finddd(runs: Runs = 5) -> None:
     print_report("finddd", run(runs))
 
 
+@bench_app.command("sweep")
+def bench_sweep(
+    tasks_per_worker: Annotated[int, typer.Option(help="Replay tasks per core in each measurement.")] = 2,
+) -> None:
+    """Batch replay on a Dask LocalCluster and on the process pool: tasks/s, speed-up 1 -> N workers, overhead."""
+    from eventlog.bench import print_report
+    from eventlog.bench.sweep import run
+
+    at_least("--tasks-per-worker", tasks_per_worker, 1)
+    print_report("sweep", run(tasks_per_worker))
+
+
 @bench_app.command("soak")
 def bench_soak(
     minutes: Annotated[float, typer.Option(help="Minutes to record (the goal run is 10).")] = 10.0,
