@@ -23,27 +23,37 @@ def free_endpoint(host: str = "127.0.0.1") -> str:
         return f"tcp/{host}:{s.getsockname()[1]}"
 
 
-def open_session(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> zenoh.Session:
-    """A zenoh peer with multicast scouting off, listening and connecting only where told."""
+def open_session(listen: Sequence[str] = (), connect: Sequence[str] = (), *,
+                 connect_timeout_s: float | None = None) -> zenoh.Session:
+    """A zenoh peer with multicast scouting off, listening and connecting only where told.
+
+    With ``connect_timeout_s``, opening fails when none of ``connect`` answers within that time (instead of
+    retrying in the background)."""
     config = zenoh.Config()
     config.insert_json5("mode", '"peer"')
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("scouting/gossip/enabled", "false")
     config.insert_json5("listen/endpoints", json.dumps(list(listen)))
     config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    if connect_timeout_s is not None and connect:
+        config.insert_json5("connect/exit_on_failure", "true")
+        config.insert_json5("connect/timeout_ms", str(round(connect_timeout_s * 1000)))
     try:
         return zenoh.open(config)
     except zenoh.ZError as e:
+        if connect_timeout_s is not None and "Unable to connect" in str(e):
+            raise EventlogError(f"nothing answers on {', '.join(connect)} (waited {connect_timeout_s:g} s)") from None
         where = ", ".join([*listen, *connect]) or "no endpoint"
         raise EventlogError(f"cannot open a zenoh session on {where}: {e}") from None
 
 
-def open_peer_session(listen: Sequence[str], connect: Sequence[str], *, listens: bool) -> zenoh.Session:
+def open_peer_session(listen: Sequence[str], connect: Sequence[str], *, listens: bool,
+                      connect_timeout_s: float | None = None) -> zenoh.Session:
     """A peer where told, else listening (recorders) or connecting (publishers, players, live consumers)
-    on the default loopback endpoint."""
+    on the default loopback endpoint (``connect_timeout_s``: as for ``open_session``)."""
     if not listen and not connect:
         listen, connect = ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
-    return open_session(listen, connect)
+    return open_session(listen, connect, connect_timeout_s=connect_timeout_s)
 
 
 def encoding_for(schema: str, message_encoding: str = "json") -> zenoh.Encoding:

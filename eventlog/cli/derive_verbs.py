@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -12,7 +11,17 @@ import typer
 from rich.table import Table
 
 from eventlog.cli.console import err, out
-from eventlog.cli.options import Connect, ConsumersOpt, Listen, SetOpt, app, at_least, open_peer, stop_on_signals
+from eventlog.cli.options import (
+    Connect,
+    ConsumersOpt,
+    Listen,
+    SetOpt,
+    app,
+    at_least,
+    open_peer,
+    port_number,
+    stop_after,
+)
 from eventlog.errors import EventlogError
 
 if TYPE_CHECKING:
@@ -157,12 +166,7 @@ def run(
     from eventlog.runtime.live import run_live
 
     specs = specs_for(consumers.split(",") if consumers else sorted(all_consumers()), parse_settings(settings or []))
-    stop = stop_on_signals()
-    if duration is not None:
-        at_least("--duration", duration, 0)
-        timer = threading.Timer(duration, stop.set)
-        timer.daemon = True
-        timer.start()
+    stop = stop_after(duration)
     session = open_peer(listen, connect, listens=False)
     err.print(f"running {', '.join(s.cls.name for s in specs)} (Ctrl-C to stop)")
     try:
@@ -214,18 +218,47 @@ def diff(
 
 @app.command()
 def view(
-    files: Annotated[list[Path], typer.Argument(help="Recordings and results files to show together.")],
+    files: Annotated[list[Path] | None, typer.Argument(help="Recordings and results files to show together.")] = None,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="The .rrd to write (default: beside "
-                                                   "the first file).")] = None,
+                                                   "the first file; with --live, instead of a viewer).")] = None,
     spawn: Annotated[bool, typer.Option("--spawn", help="Open the rerun viewer on the written file.")] = False,
     topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics (names or shell "
                                                         "patterns, repeatable).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
+    live: Annotated[bool, typer.Option("--live", help="Watch the zenoh bus instead of files (a spawned viewer "
+                                          "unless -o, --connect-viewer or --serve).")] = False,
+    connect: Connect = None,
+    connect_viewer: Annotated[str | None, typer.Option("--connect-viewer", help="With --live: stream to the "
+                                                          "viewer at this URL (rerun+http://HOST:9876/proxy).")] = None,
+    serve: Annotated[bool, typer.Option("--serve", help="With --live: serve the stream over gRPC for viewers "
+                                           "to connect to.")] = False,
+    serve_host: Annotated[str, typer.Option("--serve-host", help="Address --serve listens on.")] = "127.0.0.1",
+    serve_port: Annotated[int, typer.Option("--serve-port", help="Port --serve listens on.")] = 9876,
+    duration: Annotated[float | None, typer.Option("--duration", help="With --live: stop after this many "
+                                                      "seconds.")] = None,
 ) -> None:
-    """Turn recordings and results into one rerun recording on the simulated-time timeline."""
-    from eventlog.view.command import view as view_files
+    """Turn recordings and results into one rerun recording on the simulated-time timeline, or watch the bus."""
+    from eventlog.view import command
 
-    view_files(files, output, topics, spawn=spawn, force=force)
+    if not live:
+        if connect or connect_viewer or serve or duration is not None:
+            raise EventlogError("--connect, --connect-viewer, --serve and --duration go with --live")
+        if not files:
+            raise EventlogError("give the files to view, or --live to watch the bus")
+        command.view(files, output, topics, spawn=spawn, force=force)
+        return
+    if files:
+        raise EventlogError("--live watches the bus: give no files")
+    if spawn:
+        raise EventlogError("--live spawns a viewer unless -o, --connect-viewer or --serve; drop --spawn")
+    port_number("--serve-port", serve_port)
+    stop = stop_after(duration)
+    session = open_peer([], connect, listens=False, must_connect=True)
+    try:
+        command.view_live(session, stop, topics, output=output, connect_viewer=connect_viewer,
+                          serve=(serve_host, serve_port) if serve else None, force=force)
+    finally:
+        session.close()
 
 
 def print_diff(report: dict) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import signal
 import threading
 from typing import Annotated
@@ -22,10 +23,16 @@ ConsumersOpt = Annotated[str | None, typer.Option("--consumers", help="Comma-sep
 SetOpt = Annotated[list[str] | None, typer.Option("--set", help="consumer.param=value (repeatable).")]
 
 
-def open_peer(listen: list[str] | None, connect: list[str] | None, *, listens: bool) -> zenoh.Session:
+CONNECT_TIMEOUT_S = 3.0
+"""How long a watching verb (``view --live``, ``bridge``) waits for its ``--connect`` endpoint to answer."""
+
+
+def open_peer(listen: list[str] | None, connect: list[str] | None, *, listens: bool,
+              must_connect: bool = False) -> zenoh.Session:
     """The verb's zenoh peer: where told, else listening (``record``) or connecting (``play``, ``run``)
-    on the default loopback endpoint."""
-    return open_peer_session(listen or [], connect or [], listens=listens)
+    on the default loopback endpoint. ``must_connect``: a one-line error when nothing answers on ``connect``."""
+    return open_peer_session(listen or [], connect or [], listens=listens,
+                             connect_timeout_s=CONNECT_TIMEOUT_S if must_connect else None)
 
 
 def at_least(name: str, value: float, minimum: float) -> None:
@@ -40,3 +47,27 @@ def stop_on_signals() -> threading.Event:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     return stop
+
+
+def stop_after(duration: float | None) -> threading.Event:
+    """``stop_on_signals``, also set after ``duration`` seconds when one is given (finite, >= 0)."""
+    stop = stop_on_signals()
+    if duration is not None:
+        finite("--duration", duration)
+        at_least("--duration", duration, 0)
+        timer = threading.Timer(duration, stop.set)
+        timer.daemon = True
+        timer.start()
+    return stop
+
+
+def finite(name: str, value: float) -> None:
+    """Refuse NaN and infinite values with a one-line error."""
+    if not math.isfinite(value):
+        raise EventlogError(f"{name} must be a finite number, not {value}")
+
+
+def port_number(name: str, port: int) -> None:
+    """Refuse a port outside 1..65535 with a one-line error."""
+    if not 0 < port < 65536:
+        raise EventlogError(f"{name} must be a port number in 1..65535, not {port}")

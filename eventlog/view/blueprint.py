@@ -20,6 +20,13 @@ def _roots(entities: Iterable[str], prefix: str, depth: int) -> list[str]:
     return sorted(found)
 
 
+def layout_key(entities: Iterable[str]) -> tuple[str, ...]:
+    """What the layout depends on: the view roots that hold data (the same key gives the same layout)."""
+    entities = list(entities)
+    return tuple([*_roots(entities, IMAGE, 1), *_roots(entities, "images", 1), *_roots(entities, PLOTS, 1),
+                  *_roots(entities, LOG, 1), *_roots(entities, REPORTS, 1)])
+
+
 def blueprint(entities: Iterable[str]) -> rrb.Blueprint:
     """A layout for the entities that hold data: views with nothing to show are left out."""
     entities = list(entities)

@@ -1,8 +1,7 @@
 """Recordings and results files -> one rerun recording (.rrd) on a simulated-time timeline.
 
-The files' messages are merged in log-time order and each is shown by the handler of its schema
-(``registry.HANDLERS``); what no handler draws becomes a text log. A cut file shows everything
-up to the cut and says so.
+The files' messages are merged in log-time order and drawn by ``drawing.Drawer`` (the live view's
+drawing path too). A cut file shows everything up to the cut and says so.
 """
 
 from __future__ import annotations
@@ -14,23 +13,15 @@ from collections import Counter
 from collections.abc import Iterator, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field
-from fnmatch import fnmatchcase
 from pathlib import Path
-
-import rerun as rr
 
 from eventlog.cli.progress import event_progress
 from eventlog.errors import EventlogError
-from eventlog.files.codec import decode
 from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogMessage, LogReader
-from eventlog.view import frames, kinect, laser, leap, robot, teach, text, truth  # noqa: F401  (they register handlers)  # noqa: F401  (they register handlers)
-from eventlog.view.blueprint import blueprint
-from eventlog.view.registry import HANDLERS
-from eventlog.view.scene import Scene
-from schemas import Event, TrialStart
+from eventlog.view import text
+from eventlog.view.drawing import Drawer, recording, selected
 
-APPLICATION_ID = "eventlog"
 PROGRESS_EVERY = 256
 """Messages between progress bar updates."""
 
@@ -72,26 +63,24 @@ def convert(paths: Sequence[str | Path], output: str | Path, topics: Sequence[st
             raise EventlogError(f"no topic of {', '.join(map(str, files))} matches --topics {', '.join(topics)}")
         total = sum(_count(r, s) for r, s in zip(readers, selections))
         with atomic_output(output, force=force) as tmp:
-            rec = rr.RecordingStream(APPLICATION_ID, recording_id=_recording_id(files))
-            rec.set_log_time_enabled(False)
-            rec.set_log_tick_enabled(False)
+            rec = recording(_recording_id(files), ", ".join(f.name for f in files))
             rec.save(tmp)
-            rec.send_recording_name(", ".join(f.name for f in files))
-            scene = Scene(rec)
+            drawer = Drawer(rec)
             for reader in readers:
-                text.file_metadata(scene, reader.path.name, reader.contents.metadata)
+                text.file_metadata(drawer.scene, reader.path.name, reader.contents.metadata)
             with event_progress(total, "view") as advance:
                 for n, message in enumerate(_merged(readers, selections), 1):
-                    _show(scene, message, stats)
+                    drawer.show(message)
                     if n % PROGRESS_EVERY == 0:
                         advance(PROGRESS_EVERY)
-                advance(stats.messages % PROGRESS_EVERY)
+                advance(drawer.stats.messages % PROGRESS_EVERY)
             for reader in readers:
                 if reader.contents.cut:
                     stats.cut[reader.path] = reader.contents.cut
-                    text.note(scene, f"{reader.path}: {reader.contents.cut}; shown up to the cut", warn=True)
-            stats.rows = scene.finish()
-            rec.send_blueprint(blueprint([*stats.rows, *scene.static]), make_active=True, make_default=True)
+                    text.note(drawer.scene, f"{reader.path}: {reader.contents.cut}; shown up to the cut", warn=True)
+            stats.rows = drawer.finish()
+            stats.messages, stats.drawn, stats.as_text = (drawer.stats.messages, drawer.stats.drawn,
+                                                          drawer.stats.as_text)
             rec.flush()
             rec.disconnect()
     stats.bytes = stats.output.stat().st_size
@@ -103,7 +92,7 @@ def _select(reader: LogReader, patterns: Sequence[str] | None) -> set[str] | Non
     """The file's topics that match the patterns (None: all of them)."""
     if not patterns:
         return None
-    return {c.topic for c in reader.contents.channels.values() if any(fnmatchcase(c.topic, p) for p in patterns)}
+    return {c.topic for c in reader.contents.channels.values() if selected(c.topic, patterns)}
 
 
 def _count(reader: LogReader, topics: set[str] | None) -> int:
@@ -125,41 +114,3 @@ def _merged(readers: Sequence[LogReader], selections: Sequence[set[str] | None])
 def _recording_id(files: Sequence[Path]) -> str:
     """The same inputs give the same recording id, so the viewer replaces an older conversion."""
     return str(uuid.uuid5(uuid.NAMESPACE_URL, "|".join(str(f.resolve()) for f in files)))
-
-
-def _show(scene: Scene, message: LogMessage, stats: ViewStats) -> None:
-    """Decode one message and show it with its schema's handler, or as text."""
-    stats.messages += 1
-    if message.encoding != "json":
-        scene.at(message.log_time, scene.current_trial)
-        text.foreign(scene, message)
-        stats.as_text[message.schema] += 1
-        return
-    try:
-        event = decode(message.schema, message.data)
-    except ValueError as e:
-        scene.at(message.log_time, scene.current_trial)
-        text.unshowable(scene, message, f"does not match its schema: {e}")
-        stats.as_text[message.schema] += 1
-        return
-    scene.at(message.log_time, _trial(scene, event))
-    handler = HANDLERS.get(message.schema) if isinstance(event, Event) else None
-    if handler is None:
-        text.as_json(scene, message)
-        stats.as_text[message.schema] += 1
-        return
-    try:
-        handler(scene, message, event)
-    except ValueError as e:
-        text.unshowable(scene, message, str(e))
-        stats.as_text[message.schema] += 1
-        return
-    stats.drawn[message.schema] += 1
-
-
-def _trial(scene: Scene, event: object) -> int | None:
-    """The trial an event belongs to: its own ``trial`` field, else the one the last TrialStart opened."""
-    if isinstance(event, TrialStart):
-        scene.current_trial = event.trial
-    trial = getattr(event, "trial", None) if isinstance(event, Event) else None
-    return trial if isinstance(trial, int) and trial >= 0 else scene.current_trial

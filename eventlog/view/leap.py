@@ -50,6 +50,10 @@ class LeapState:
             self.lowpass_trial = trial
         return self.lowpass.step(palm_mm)
 
+    def flush(self, scene: Scene) -> None:
+        self.raw.flush(scene)
+        self.filtered.flush(scene)
+
     def finish(self, scene: Scene) -> None:
         self.raw.draw(scene)
         self.filtered.draw(scene)

@@ -42,6 +42,10 @@ class RobotState:
             scene.log(frame, rr.TransformAxes3D(AXIS_LENGTH), static=True)
         return body
 
+    def flush(self, scene: Scene) -> None:
+        for trajectory in self.targets.values():
+            trajectory.flush(scene)
+
     def finish(self, scene: Scene) -> None:
         for trajectory in self.targets.values():
             trajectory.draw(scene)

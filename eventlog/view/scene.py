@@ -46,6 +46,8 @@ class Scene:
         """Timed rows sent per entity with ``log`` (clears included, static rows not)."""
         self.static: set[str] = set()
         """Entities given static data."""
+        self.rows_sent: Counter[str] = Counter()
+        """Batched rows sent per entity so far."""
         self._states: dict[type, Any] = {}
         self._clock_moved = True
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -95,15 +97,31 @@ class Scene:
             found = self._states[kind] = kind()
         return found
 
+    def flush(self) -> None:
+        """Send the batched rows and let family states show what they hold so far (a live view's refresh)."""
+        self._call_states("flush")
+        self._send_columns()
+
     def finish(self) -> dict[str, int]:
         """Let family states draw what they held back, send the batched rows; the rows sent per entity."""
-        for state in list(self._states.values()):
-            if hasattr(state, "finish"):
-                state.finish(self)
+        self._call_states("finish")
+        self._send_columns()
         rows = Counter(self.logged)
-        rows.update(self.columns.rows())
-        self.columns.send(self.rec)
+        rows.update(self.rows_sent)
         return dict(rows)
+
+    def entities(self) -> set[str]:
+        """Every entity given data so far (timed, batched or static)."""
+        return {*self.logged, *self.rows_sent, *self.static}
+
+    def _call_states(self, method: str) -> None:
+        for state in list(self._states.values()):
+            if hasattr(state, method):
+                getattr(state, method)(self)
+
+    def _send_columns(self) -> None:
+        self.rows_sent.update(self.columns.rows())
+        self.columns.send(self.rec)
 
 
 @cache

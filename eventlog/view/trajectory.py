@@ -29,7 +29,13 @@ class Trajectory:
         self.points.append(position)
 
     def draw(self, scene: Scene) -> None:
-        """Log the strip gathered so far at its start, then go back to the current time."""
+        """Log the strip gathered so far at its start, then go back to the current time; the trial's strip is
+        complete."""
+        self.flush(scene)
+        self.points = []
+
+    def flush(self, scene: Scene) -> None:
+        """Log the strip gathered so far at its start (a later, longer one at the same time replaces it)."""
         if not self.points:
             return
         now, trial = scene.stamp_ns, scene.trial
@@ -37,4 +43,3 @@ class Trajectory:
         scene.log(self.entity, rr.LineStrips3D([np.asarray(self.points, dtype=np.float32)], colors=self.color,
                                                radii=0.002))
         scene.at(now, trial)
-        self.points = []
