@@ -1,6 +1,7 @@
 """The one definition of every event: msgspec Structs, registered by schema name."""
 
-from ._base import SCHEMAS, Event, Header, json_schema, lookup
+from ._base import SCHEMAS, Event, Header, lookup
+from ._jsonschema import json_schema
 from .foxglove import CameraCalibration, FrameTransform, PoseInFrame, RawImage
 from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
 from .grasp import GraspPoint

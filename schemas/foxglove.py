@@ -1,7 +1,8 @@
 """Events laid out like Foxglove's message types, so a log opens in Foxglove as it is.
 
 Each keeps our ``header`` and mirrors its stamp and frame into Foxglove's ``timestamp`` and
-``frame_id`` fields, filled in on construction and on decoding.
+``frame_id`` fields, filled in on construction and on decoding. Like Foxglove's own messages they
+write every field, defaults included.
 """
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ from ._base import Event
 from .geometry import Pose, Quaternion, Time, Vector3
 
 
-class _Stamped(Event, kw_only=True):
-    timestamp: Time | None = None
+class _Stamped(Event, kw_only=True, omit_defaults=False):
+    timestamp: Time = Time(0, 0)
     frame_id: str = ""
 
     def __post_init__(self) -> None:
@@ -52,11 +53,11 @@ class PoseInFrame(_Stamped, kw_only=True):
     pose: Pose
 
 
-class FrameTransform(Event, kw_only=True):
+class FrameTransform(Event, kw_only=True, omit_defaults=False):
     """The pose of ``child_frame_id`` in ``parent_frame_id`` (foxglove.FrameTransform)."""
 
     __schema__ = "foxglove.FrameTransform"
-    timestamp: Time | None = None
+    timestamp: Time = Time(0, 0)
     parent_frame_id: str
     child_frame_id: str
     translation: Vector3

@@ -94,7 +94,7 @@ class LaserGraspResult(Event, kw_only=True):
     """Simulated time of the robot's actions."""
 
 
-class ObjectSuccess(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+class ObjectSuccess(msgspec.Struct, frozen=True, forbid_unknown_fields=True, omit_defaults=True):
     """Grasp outcomes of one object; ``failures`` counts the failures by kind (reason up to its colon)."""
 
     object_id: str

@@ -109,18 +109,18 @@ class GraspError(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     near_upper_centre: bool = False
 
 
-class SourceSummary(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+class SourceSummary(msgspec.Struct, frozen=True, forbid_unknown_fields=True, kw_only=True, omit_defaults=True):
     """One grasp source over the test trials: the paper's averages (over the grasps found; None
     when none was) and its good-result share (over all trials)."""
 
     source: str
     trials: int
     not_found: int
-    mean_error_cm: float | None
-    std_error_cm: float | None
-    mean_abs_z_error_mm: float | None
-    mean_abs_theta_error_rad: float | None
-    mean_truth_error_cm: float | None
+    mean_error_cm: float | None = None
+    std_error_cm: float | None = None
+    mean_abs_z_error_mm: float | None = None
+    mean_abs_theta_error_rad: float | None = None
+    mean_truth_error_cm: float | None = None
     on_shirt_share: float
     good_share: float
     """Share of trials whose grasp is on the shirt and near the upper centre of the collar."""

@@ -1,4 +1,4 @@
-"""Every registered schema round-trips through the codec, and its MCAP schema is msgspec's JSON Schema."""
+"""Every registered schema round-trips through the codec, and its MCAP schema is ``schemas.json_schema`` of it."""
 
 from __future__ import annotations
 
@@ -87,7 +87,7 @@ def test_the_strategies_reach_every_field_kind() -> None:
     assert {"StructType", "FloatType", "BytesType", "ListType", "LiteralType", "UnionType", "NoneType"} <= kinds
 
 
-def test_each_mcap_schema_record_is_the_json_schema_msgspec_generates(tmp_path: Path) -> None:
+def test_each_mcap_schema_record_is_the_json_schema_of_its_struct(tmp_path: Path) -> None:
     path = tmp_path / "schemas.mcap"
     with LogWriter(path) as writer:
         for name in SCHEMAS:
@@ -99,5 +99,4 @@ def test_each_mcap_schema_record_is_the_json_schema_msgspec_generates(tmp_path: 
     for name, event_type in SCHEMAS.items():
         assert found[name].encoding == "jsonschema"
         assert found[name].data == json.dumps(json_schema(event_type), sort_keys=True, separators=(",", ":")).encode()
-        assert json_schema(event_type) == msgspec.json.schema(event_type)
     assert {c.message_encoding for c in summary.channels.values()} == {"json"}
