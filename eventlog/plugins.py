@@ -3,7 +3,7 @@
 - ``eventlog.schemas``: a module (or Struct) whose ``Event`` subclasses register by schema name;
 - ``eventlog.consumers``: a module (or ``Consumer`` subclass) whose consumers register by name;
 - ``eventlog.views``: a mapping from schema name to a view hook, ``hook(topic, event)`` returning
-  ``(entity path, rerun archetype)`` pairs that ``eventlog view`` logs under ``plugins/<topic>``.
+  ``(entity path, rerun archetype)`` pairs that ``eventlog view`` logs (``plots/...``, ``world/...``).
 
 A plugin that fails to load (its import fails, or a name clashes with one already registered) is
 skipped with a one-line message on stderr naming it; everything registered before stays as it was.

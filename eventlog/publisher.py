@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 
 import zenoh
@@ -40,6 +41,14 @@ class Publisher:
         header = Header(seq=self._seq, stamp_ns=stamp_ns, frame_id=frame_id)
         self._seq += 1
         return header
+
+    def wait_for_subscriber(self, timeout: float = 10.0) -> None:
+        """Return once a subscriber (the recorder, a live consumer) receives this topic; raise after ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while not self._publisher.matching(self.topic):
+            if time.monotonic() > deadline:
+                raise EventlogError(f"no subscriber to {self.topic} within {timeout:g} s (is the recorder running?)")
+            time.sleep(0.01)
 
     def publish(self, event: Event) -> int:
         """Put one event; return the payload bytes sent."""

@@ -87,6 +87,10 @@ class EventPublisher:
             self._publishers[topic] = publisher
         return publisher
 
+    def matching(self, topic: str) -> bool:
+        """Whether some subscriber (a recorder, a live consumer) now receives what is put on ``topic``."""
+        return self._publisher(topic).matching_status.matching
+
     def publish(self, topic: str, event: Event) -> int:
         """Put one event; return the number of payload bytes sent."""
         return self.publish_bytes(topic, encode(event), type(event).__schema__)

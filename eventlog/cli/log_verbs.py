@@ -139,7 +139,8 @@ def info(
         table.add_column(column, justify="right" if column in ("messages", "rate Hz") else "left")
     for t in d["topics"]:
         losses = ", ".join(f"{k} {v}" for k, v in t["losses"].items())
-        table.add_row(t["topic"], t["schema"] or "(none)", f"{t['message_encoding']}/{t['schema_encoding'] or '-'}",
+        schema = (t["schema"] or "(none)") + (f" (plugin {t['plugin']})" if t["plugin"] else "")
+        table.add_row(t["topic"], schema, f"{t['message_encoding']}/{t['schema_encoding'] or '-'}",
                       str(t["messages"]), "" if t["rate_hz"] is None else f"{t['rate_hz']:.1f}", losses)
     out.print(table)
     for name, values in d["metadata"].items():

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from eventlog import plugins
 from eventlog.bus.recorder import RECORDING_METADATA
 from eventlog.files.reader import LogReader
 
@@ -14,6 +15,7 @@ LOSS_FIELDS = ("dropped", "gaps", "restarts", "invalid", "oversized")
 
 def describe(path: str | Path) -> dict[str, Any]:
     """A plain-data description of the log at ``path`` (also what ``info --json`` prints)."""
+    plugins.load_schemas()
     with LogReader(path, partial=True) as reader:
         contents = reader.contents
         stats = contents.statistics
@@ -31,10 +33,12 @@ def describe(path: str | Path) -> dict[str, Any]:
                            "schema_encoding": schema.encoding if schema else "",
                            "message_encoding": channel.message_encoding, "messages": count,
                            "rate_hz": round((count - 1) / duration, 2) if count > 1 and duration > 0 else None,
-                           "losses": losses.get(channel.topic, {})})
+                           "losses": losses.get(channel.topic, {}),
+                           "plugin": str(plugins.SCHEMA_ORIGIN.get(schema.name, "")) if schema else ""})
         for topic in sorted(set(losses) - {t["topic"] for t in topics}):  # nothing written: all lost or invalid
             topics.append({"topic": topic, "schema": recording[topic].get("schema", ""), "schema_encoding": "",
-                           "message_encoding": "", "messages": 0, "rate_hz": None, "losses": losses[topic]})
+                           "message_encoding": "", "messages": 0, "rate_hz": None, "losses": losses[topic],
+                           "plugin": ""})
         topics.sort(key=lambda t: t["topic"])
         return {
             "path": str(path),

@@ -18,6 +18,7 @@ from eventlog.files.codec import decode
 from eventlog.files.reader import LogMessage
 from eventlog.view import frames, kinect, laser, leap, robot, teach, text, truth  # noqa: F401  (they register handlers)
 from eventlog.view.blueprint import blueprint, layout_key
+from eventlog.view.plugin_views import plugin_handler
 from eventlog.view.registry import HANDLERS
 from eventlog.view.scene import Scene
 from schemas import Event, TrialStart
@@ -77,7 +78,8 @@ class Drawer:
             stats.as_text[message.schema] += 1
             return
         scene.at(message.log_time, _trial(scene, event))
-        handler = HANDLERS.get(message.schema) if isinstance(event, Event) else None
+        handler = (HANDLERS.get(message.schema) or plugin_handler(message.schema)) if isinstance(event, Event) \
+            else None
         if handler is None:
             text.as_json(scene, message)
             stats.as_text[message.schema] += 1

@@ -1,0 +1,103 @@
+"""Plugins that go wrong: a schema name clash, an entry point that fails to import, a consumer writing an
+undeclared topic. Each is a one-line error naming the plugin; the built-in consumers still run."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from schemas import Header, LaserSample
+from tests.log_support import stream, write_log
+
+REPO = Path(__file__).resolve().parents[1]
+
+CLASH = '''
+from schemas import Event
+
+
+class Fine(Event, kw_only=True):
+    __schema__ = "badlab.Fine"
+    value: float
+
+
+class Clash(Event, kw_only=True):
+    __schema__ = "eventlog.LeapFrame"
+    value: float
+'''
+ROGUE = '''
+from consumers import Consumer
+from schemas import LaserSample
+
+
+class Rogue(Consumer):
+    name = "badlab.rogue"
+    inputs = ("badlab/in",)
+    outputs = {"badlab/out": LaserSample}
+
+    def on_event(self, topic, event):
+        return [("badlab/elsewhere", event)]
+'''
+ENTRY_POINTS = '''[eventlog.schemas]
+clash = badlab.clash
+missing = badlab.missing
+
+[eventlog.consumers]
+rogue = badlab.rogue
+'''
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """An installed distribution ``badlab 0.2`` (its package and dist-info) in a folder put on the path."""
+    root = tmp_path_factory.mktemp("site")
+    (root / "badlab").mkdir()
+    (root / "badlab" / "__init__.py").write_text("")
+    (root / "badlab" / "clash.py").write_text(CLASH)
+    (root / "badlab" / "rogue.py").write_text(ROGUE)
+    info = root / "badlab-0.2.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: badlab\nVersion: 0.2\n")
+    (info / "entry_points.txt").write_text(ENTRY_POINTS)
+    return root
+
+
+def _eventlog(site: Path, cwd: Path, *args: object) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": f"{REPO}{os.pathsep}{site}", "COLUMNS": "200"}
+    return subprocess.run([sys.executable, "-m", "eventlog", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=120)
+
+
+def test_broken_plugins_are_named_and_skipped_and_builtins_still_run(site: Path, tmp_path: Path, cli) -> None:
+    recording = write_log(tmp_path / "a.mcap", stream(40, 10_000_000))
+    result = _eventlog(site, tmp_path, "replay", recording, "-o", "with.mcap", "--consumers", "laser.drag")
+    assert result.returncode == 0, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert ("eventlog: plugin badlab 0.2 (eventlog.schemas clash = badlab.clash) skipped: TypeError: schema name "
+            "eventlog.LeapFrame is registered twice") in lines
+    assert any(line.startswith("eventlog: plugin badlab 0.2 (eventlog.schemas missing = badlab.missing) skipped: "
+                               "ModuleNotFoundError") for line in lines)
+    cli("replay", recording, "-o", tmp_path / "without.mcap", "--consumers", "laser.drag").ok()
+    assert (tmp_path / "with.mcap").read_bytes() == (tmp_path / "without.mcap").read_bytes()
+
+
+def test_a_clashing_plugin_leaves_no_schema_behind(site: Path, tmp_path: Path) -> None:
+    code = ("import eventlog.plugins as p, schemas\np.load_schemas()\n"
+            "print(schemas.lookup('badlab.Fine'), schemas.lookup('eventlog.LeapFrame').__module__)")
+    env = {**os.environ, "PYTHONPATH": f"{REPO}{os.pathsep}{site}"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert result.stdout.split() == ["None", "schemas.sensors"], result.stderr
+
+
+def test_a_consumer_writing_an_undeclared_topic_is_a_one_line_error_naming_its_plugin(site: Path,
+                                                                                    tmp_path: Path) -> None:
+    sample = LaserSample(header=Header(seq=0, stamp_ns=5), pan_rad=0, tilt_rad=0, range_m=1)
+    recording = write_log(tmp_path / "in.mcap", [("badlab/in", sample)])
+    result = _eventlog(site, tmp_path, "replay", recording, "-o", "out.mcap")
+    assert result.returncode != 0 and "Traceback" not in result.stderr  # replay reports its failed tasks
+    assert ("consumer badlab.rogue wrote LaserSample on undeclared topic badlab/elsewhere (plugin badlab 0.2)"
+            in " ".join(result.stderr.split()))
+    assert not (tmp_path / "out.mcap").exists()
