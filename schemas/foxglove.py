@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import msgspec
 
-from ._base import Event
+from ._base import Event, Header
 from .geometry import Pose, Quaternion, Time, Vector3
 
 
@@ -54,7 +54,10 @@ class PoseInFrame(_Stamped, kw_only=True):
 
 
 class FrameTransform(Event, kw_only=True, omit_defaults=False):
-    """The pose of ``child_frame_id`` in ``parent_frame_id`` (foxglove.FrameTransform)."""
+    """The pose of ``child_frame_id`` in ``parent_frame_id`` (foxglove.FrameTransform).
+
+    Its header's frame is its parent frame (Foxglove's message has no other frame field).
+    """
 
     __schema__ = "foxglove.FrameTransform"
     timestamp: Time = Time(0, 0)
@@ -65,3 +68,5 @@ class FrameTransform(Event, kw_only=True, omit_defaults=False):
 
     def __post_init__(self) -> None:
         self.timestamp = Time.from_ns(self.header.stamp_ns)
+        if self.header.frame_id != self.parent_frame_id:
+            self.header = Header(seq=self.header.seq, stamp_ns=self.header.stamp_ns, frame_id=self.parent_frame_id)

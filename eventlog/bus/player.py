@@ -35,7 +35,7 @@ def play(path: str | Path, session: zenoh.Session, *, rate: float = 1.0, topics:
                 delay = (m.log_time - start_ns) / 1e9 / rate - (time.monotonic() - wall0) if rate > 0 else 0.0
                 if stop.wait(delay) if delay > 0 else stop.is_set():
                     break
-                publisher.publish_bytes(m.topic, m.data, m.schema, m.encoding)
+                publisher.publish_bytes(m.topic, m.data, m.schema, m.encoding, m.sequence)
                 sent += 1
                 if on_message is not None:
                     on_message(m.topic)

@@ -1,7 +1,8 @@
 """The recorder: zenoh samples -> bounded queue -> MCAP file, losing nothing silently.
 
 The zenoh callback only copies the sample into a queue bounded in bytes; a writer thread decodes
-each payload against its schema, writes it, and counts everything: messages and bytes per topic,
+each payload against its schema (JSON, or protobuf of Foxglove's types with the header's seq in the
+sample's attachment), writes it, and counts everything: messages and bytes per topic,
 drops when the queue is full, gaps in a topic's ``seq``, and payloads that fail their schema (kept
 whole on ``eventlog/_invalid``) or exceed the size limit (refused, counted).
 """
@@ -21,7 +22,8 @@ import zenoh
 from eventlog.bus.latency import LatencyHistogram
 from eventlog.bus.session import KEY_ROOT, schema_of
 from eventlog.errors import EventlogError
-from eventlog.files.codec import decode, encode, event_type
+from eventlog.files.codec import JSON, PROTOBUF, decodable, decode, encode, event_type
+from eventlog.files.protobuf import seq_of
 from eventlog.files.size import SizeLimitReached, file_size_limit, metadata_size
 from eventlog.files.writer import LogWriter, session_metadata
 from schemas import Header, InvalidMessage, topics
@@ -71,6 +73,7 @@ class _Sample(msgspec.Struct, array_like=True):
     encoding: str
     schema: str
     received_ns: int
+    attachment: bytes | None
 
 
 _STATS_BOUND = len(msgspec.json.encode({f.name: -2**63 for f in fields(TopicStats)})) + 256
@@ -141,7 +144,9 @@ class Recorder:
             elif self._queued_bytes + size > self._queue_bytes or self._stopping:
                 stats.dropped += 1
             else:
-                self._queue.append(_Sample(key, sample.payload.to_bytes(), message_encoding, schema, received))
+                attachment = None if sample.attachment is None else sample.attachment.to_bytes()
+                self._queue.append(_Sample(key, sample.payload.to_bytes(), message_encoding, schema, received,
+                                           attachment))
                 self._queued_bytes += size
                 self.peak_queued_bytes = max(self.peak_queued_bytes, self._queued_bytes)
                 self._ready.notify()
@@ -237,14 +242,15 @@ class Recorder:
             self._write_invalid(sample, stats,
                                 f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
             return
-        if sample.encoding != "json" or event_type(sample.schema) is None:
-            reason = f"unknown schema {sample.schema!r}" if sample.encoding == "json" else \
-                f"unsupported encoding {sample.encoding!r}"
+        if not decodable(sample.schema, sample.encoding) or event_type(sample.schema) is None:
+            reason = f"unknown schema {sample.schema!r}" if sample.encoding == JSON else \
+                f"unsupported encoding {sample.encoding!r} for schema {sample.schema!r}"
             self._write_invalid(sample, stats, reason)
             return
         try:
-            header = decode(sample.schema, sample.payload).header
-        except msgspec.DecodeError as e:
+            seq = seq_of(sample.attachment) if sample.encoding == PROTOBUF else 0
+            header = decode(sample.schema, sample.payload, sample.encoding, seq).header
+        except ValueError as e:  # msgspec.DecodeError is one
             self._write_invalid(sample, stats, str(e))
             return
         if not (0 <= header.stamp_ns < 2**64 and header.seq >= 0):
@@ -254,7 +260,11 @@ class Recorder:
         if stats.schema and stats.schema != sample.schema:
             self._write_invalid(sample, stats, f"schema {sample.schema} on a topic recorded as {stats.schema}")
             return
-        channel = self._writer.channel(sample.key, sample.schema)
+        if self._writer.encoding(sample.key) not in (None, sample.encoding):
+            self._write_invalid(sample, stats, f"{sample.encoding} message on a topic recorded as "
+                                f"{self._writer.encoding(sample.key)}")
+            return
+        channel = self._writer.channel(sample.key, sample.schema, message_encoding=sample.encoding)
         self._writer.write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
         stats.schema = sample.schema
         self._count_sequence(sample.key, header.seq, stats)

@@ -9,11 +9,15 @@ from collections.abc import Sequence
 import zenoh
 
 from eventlog.errors import EventlogError
-from eventlog.files.codec import encode
+from eventlog.files.codec import JSON, PROTOBUF, encode, message_encoding
+from eventlog.files.protobuf import seq_attachment, seq_of
 from schemas import Event
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 KEY_ROOT = "eventlog/**"
+_ZENOH = {JSON: zenoh.Encoding.APPLICATION_JSON, PROTOBUF: zenoh.Encoding.APPLICATION_PROTOBUF}
+_MESSAGE = {str(v): k for k, v in _ZENOH.items()}
+"""zenoh's encoding of each MCAP message encoding, and back."""
 
 
 def free_endpoint(host: str = "127.0.0.1") -> str:
@@ -56,9 +60,10 @@ def open_peer_session(listen: Sequence[str], connect: Sequence[str], *, listens:
     return open_session(listen, connect, connect_timeout_s=connect_timeout_s)
 
 
-def encoding_for(schema: str, message_encoding: str = "json") -> zenoh.Encoding:
-    """The zenoh encoding that carries a schema name: ``application/json;<schema>``."""
-    base = zenoh.Encoding.APPLICATION_JSON if message_encoding == "json" else zenoh.Encoding(message_encoding)
+def encoding_for(schema: str, message_encoding: str = JSON) -> zenoh.Encoding:
+    """The zenoh encoding that carries a schema name: ``application/json;<schema>``,
+    ``application/protobuf;<schema>``, or the message encoding itself for others."""
+    base = _ZENOH.get(message_encoding) or zenoh.Encoding(message_encoding)
     return base.with_schema(schema) if schema else base
 
 
@@ -66,7 +71,13 @@ def schema_of(encoding: zenoh.Encoding) -> tuple[str, str]:
     """(message encoding, schema name) of a received sample's zenoh encoding."""
     text = str(encoding)
     base, _, schema = text.partition(";")
-    return ("json" if base == "application/json" else base), schema
+    return _MESSAGE.get(base, base), schema
+
+
+def seq_of_sample(sample: zenoh.Sample) -> int:
+    """The header ``seq`` a sample carries in its attachment; ``ValueError`` when it has none."""
+    attachment = sample.attachment
+    return seq_of(None if attachment is None else attachment.to_bytes())
 
 
 class EventPublisher:
@@ -92,12 +103,16 @@ class EventPublisher:
         return self._publisher(topic).matching_status.matching
 
     def publish(self, topic: str, event: Event) -> int:
-        """Put one event; return the number of payload bytes sent."""
-        return self.publish_bytes(topic, encode(event), type(event).__schema__)
+        """Put one event in its schema's encoding, its ``seq`` attached; return the number of payload bytes sent."""
+        schema = type(event).__schema__
+        return self.publish_bytes(topic, encode(event), schema, message_encoding(schema), event.header.seq)
 
-    def publish_bytes(self, topic: str, payload: bytes, schema: str, message_encoding: str = "json") -> int:
-        """Put already encoded bytes with their schema name in the encoding."""
-        self._publisher(topic).put(payload, encoding=encoding_for(schema, message_encoding))
+    def publish_bytes(self, topic: str, payload: bytes, schema: str, message_encoding: str = JSON,
+                      seq: int | None = None) -> int:
+        """Put already encoded bytes with their schema name in the encoding and, when given, ``seq`` attached
+        (protobuf payloads do not hold it)."""
+        attachment = None if seq is None else seq_attachment(seq)
+        self._publisher(topic).put(payload, encoding=encoding_for(schema, message_encoding), attachment=attachment)
         return len(payload)
 
     def close(self) -> None:

@@ -1,4 +1,8 @@
-"""Encoding events to JSON bytes and decoding them back, typed when the schema is known."""
+"""Encoding events to bytes and decoding them back, typed when the schema is known.
+
+Events of a Foxglove schema travel as protobuf (``eventlog.files.protobuf``), every other one as
+msgspec JSON. Protobuf payloads do not hold the header's ``seq``: it is passed beside them.
+"""
 
 from __future__ import annotations
 
@@ -8,14 +12,34 @@ from typing import Any
 import msgspec
 
 from eventlog import plugins
+from eventlog.files import protobuf
 from schemas import Event, lookup
 
+JSON = "json"
+PROTOBUF = protobuf.ENCODING
 _encoder = msgspec.json.Encoder()
 _untyped = msgspec.json.Decoder()
 
 
+def message_encoding(schema: str) -> str:
+    """The encoding events of ``schema`` are written and published in: protobuf for Foxglove's types, else JSON."""
+    return PROTOBUF if schema in protobuf.SCHEMAS else JSON
+
+
+def decodable(schema: str, encoding: str) -> bool:
+    """Whether ``decode`` reads a message of ``schema`` in ``encoding`` (any JSON; protobuf of Foxglove's types)."""
+    return encoding == JSON or (encoding == PROTOBUF and schema in protobuf.SCHEMAS)
+
+
 def encode(event: Event) -> bytes:
-    """The msgspec JSON bytes of an event."""
+    """The bytes of an event in its schema's ``message_encoding``."""
+    if type(event).__schema__ in protobuf.SCHEMAS:
+        return protobuf.encode(event)
+    return _encoder.encode(event)
+
+
+def encode_json(event: Event) -> bytes:
+    """The msgspec JSON bytes of an event, whatever its schema's message encoding."""
     return _encoder.encode(event)
 
 
@@ -31,12 +55,17 @@ def _decoder(schema: str) -> msgspec.json.Decoder | None:
     return None if known is None else msgspec.json.Decoder(known)
 
 
-def decode(schema: str, data: bytes) -> Event | dict[str, Any]:
-    """Decode JSON bytes as the registered Struct of ``schema``, or as plain data when unknown.
+def decode(schema: str, data: bytes, encoding: str = JSON, seq: int = 0) -> Event | dict[str, Any]:
+    """Decode bytes as the registered Struct of ``schema``, or JSON as plain data when the schema is unknown.
 
-    Raises ``msgspec.DecodeError`` (a ``ValueError``) when the bytes do not fit the schema, also
-    for JSON nested more deeply than msgspec's recursion can follow.
+    ``seq`` is the header's sequence number of a protobuf message (JSON carries its own). Raises a
+    ``ValueError`` (``msgspec.DecodeError`` for JSON) when the bytes do not fit the schema, also for
+    JSON nested more deeply than msgspec's recursion can follow, or for an encoding it cannot read.
     """
+    if encoding == PROTOBUF and schema in protobuf.SCHEMAS:
+        return protobuf.decode(schema, data, seq)
+    if encoding != JSON:
+        raise ValueError(f"cannot decode {schema or 'a message'} encoded as {encoding}")
     decoder = _decoder(schema)
     try:
         return _untyped.decode(data) if decoder is None else decoder.decode(data)

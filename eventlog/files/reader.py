@@ -1,7 +1,8 @@
 """Reading an MCAP log back: typed events in (log_time, topic, seq) order, or raw bytes.
 
-Files from other writers read too: channels of unknown schemas decode as plain data when their
-encoding is JSON, and come raw (``event`` is None) when it is not.
+Foxglove's types decode from protobuf, the header's seq being the message's sequence. Files from
+other writers read too: channels of unknown schemas decode as plain data when their encoding is
+JSON, and come raw (``event`` is None) when it is neither JSON nor protobuf of a Foxglove type.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from mcap.summary import Summary
 
 from eventlog.errors import EventlogError
 from eventlog.files.chunks import ChunkError, chunk_records, overlapping_groups, split_records
-from eventlog.files.codec import decode
+from eventlog.files.codec import decodable, decode
 from schemas import Event
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -201,8 +202,8 @@ class LogReader:
                  end_ns: int | None = None, raw: bool = False) -> Iterator[LogMessage]:
         """The messages in (log_time, topic, sequence) order, within ``[start_ns, end_ns)``.
 
-        Typed events where the schema is known, plain data for other JSON channels, and only the
-        bytes (``event`` None) in raw mode or for other message encodings.
+        Typed events where the schema is known (JSON, or protobuf of Foxglove's types), plain data for
+        other JSON channels, and only the bytes (``event`` None) in raw mode or for other encodings.
         """
         wanted = None if topics is None else set(topics)
         rows = self._indexed_rows(wanted, start_ns, end_ns) if self.indexed else \
@@ -263,9 +264,9 @@ class LogReader:
                  data: bytes, raw: bool) -> LogMessage:
         name = schema.name if schema is not None else ""
         event = None
-        if not raw and channel.message_encoding == "json":
+        if not raw and decodable(name, channel.message_encoding):
             try:
-                event = decode(name, data)
+                event = decode(name, data, channel.message_encoding, sequence)
             except _DECODE_ERRORS as e:
                 raise EventlogError(f"{self.path}: message {sequence} on {channel.topic} does not match "
                                     f"schema {name}: {e}") from None

@@ -1,4 +1,5 @@
-"""Writing events into an MCAP log: JSON messages, jsonschema schemas, zstd chunks, full indexes."""
+"""Writing events into an MCAP log: protobuf (Foxglove's types) or JSON messages with their schemas, zstd chunks,
+full indexes."""
 
 from __future__ import annotations
 
@@ -15,7 +16,9 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from eventlog import __version__
 from eventlog.errors import EventlogError
-from eventlog.files.codec import encode, event_type
+from eventlog.files import protobuf
+from eventlog.files.codec import JSON, PROTOBUF, encode, event_type
+from eventlog.files.codec import message_encoding as message_encoding_of
 from eventlog.files.size import SizeBudget, SizeLimitReached
 from schemas import Event, json_schema
 
@@ -55,27 +58,33 @@ class LogWriter:
         )
         self._writer.start(profile=PROFILE, library=LIBRARY)
         self._schemas: dict[tuple[str, str, bytes], int] = {}
-        self._channels: dict[str, tuple[int, str]] = {}
+        self._channels: dict[str, tuple[int, str, str]] = {}
         self._chunk_start_ns: int | None = None
         self.message_count = 0
 
     def channel(self, topic: str, schema: str, *, schema_encoding: str = "jsonschema",
-                schema_data: bytes | None = None, message_encoding: str = "json",
+                schema_data: bytes | None = None, message_encoding: str | None = None,
                 metadata: Mapping[str, str] | None = None) -> int:
         """The channel id of ``topic``, registering it (and its schema) on first use.
 
-        The schema of a registered event type is generated from its Struct; a foreign one is
-        copied as given. A topic keeps the schema it was first registered with.
+        A registered event type gets its own schema record for ``message_encoding`` (by default its
+        schema's: protobuf for Foxglove's types, JSON for the rest); a foreign one is copied as given
+        (JSON unless told). A topic keeps the schema and encoding it was first registered with.
         """
         known = self._channels.get(topic)
         if known is not None:
-            if known[1] != schema:
-                raise EventlogError(f"topic {topic} is written with schema {known[1]} and {schema}")
+            if known[1:] != (schema, message_encoding or known[2]):
+                raise EventlogError(f"topic {topic} is written as {known[1]} ({known[2]}) and {schema} "
+                                    f"({message_encoding})")
             return known[0]
         if schema_data is None:
             known = event_type(schema)
-            schema_data = b"" if known is None else _schema_bytes(known)
-            schema_encoding = schema_encoding if known is not None else ""
+            if known is None:
+                schema_encoding, schema_data = "", b""
+            else:
+                message_encoding = message_encoding or message_encoding_of(schema)
+                schema_encoding, schema_data = schema_record(known, message_encoding)
+        message_encoding = message_encoding or JSON
         key = (schema, schema_encoding, schema_data)
         schema_id = self._schemas.get(key)
         if schema_id is None and (schema or schema_data):
@@ -85,8 +94,13 @@ class LogWriter:
         channel_id = self._writer.register_channel(topic, message_encoding, schema_id or 0, dict(metadata or {}))
         self._budget.registered(Channel(id=channel_id, topic=topic, message_encoding=message_encoding,
                                         metadata=dict(metadata or {}), schema_id=schema_id or 0))
-        self._channels[topic] = (channel_id, schema)
+        self._channels[topic] = (channel_id, schema, message_encoding)
         return channel_id
+
+    def encoding(self, topic: str) -> str | None:
+        """The message encoding ``topic`` is written in, None before its channel is registered."""
+        known = self._channels.get(topic)
+        return None if known is None else known[2]
 
     def write(self, topic: str, event: Event, *, publish_time: int | None = None) -> None:
         """Write one event; its header stamp is the log time, its seq the MCAP sequence."""
@@ -157,6 +171,18 @@ class LogWriter:
 
 def _schema_bytes(event_type: type[Event]) -> bytes:
     return json.dumps(json_schema(event_type), sort_keys=True, separators=(",", ":")).encode()
+
+
+def schema_record(event_type: type[Event], message_encoding: str | None = None) -> tuple[str, bytes]:
+    """(schema encoding, schema data) of an event type in a message encoding (by default its schema's):
+    Foxglove's FileDescriptorSet for protobuf, our JSON Schema for JSON."""
+    name = event_type.__schema__
+    message_encoding = message_encoding or message_encoding_of(name)
+    if message_encoding == JSON:
+        return "jsonschema", _schema_bytes(event_type)
+    if message_encoding == PROTOBUF and name in protobuf.SCHEMAS:
+        return PROTOBUF, protobuf.schema_data(name)
+    raise EventlogError(f"{name} has no schema for {message_encoding} messages")
 
 
 def session_metadata(scenario: str, seed: int | None, extra: Mapping[str, object] | None = None) -> dict[str, str]:

@@ -15,6 +15,7 @@ from typing import Any
 
 import msgspec
 
+from eventlog.files.codec import decodable, decode
 from eventlog.files.reader import LogMessage, LogReader
 
 _plain = msgspec.json.Decoder()
@@ -102,11 +103,18 @@ def _compare_messages(d: TopicDiff, a: Iterator[LogMessage], b: Iterator[LogMess
 
 
 def _content(m: LogMessage) -> Any:
-    """A message as plain data: its JSON decoded (bytes fields stay base64 text), plus its log time."""
+    """A message as plain data: its JSON or Foxglove protobuf decoded (bytes fields as base64 text), plus its
+    log time."""
     if m.encoding == "json":
         try:
             return {"log_time": m.log_time, "message": _plain.decode(m.data)}
         except (msgspec.DecodeError, RecursionError):  # deep nesting overflows msgspec: compare the bytes
+            pass
+    elif decodable(m.schema, m.encoding):
+        try:
+            return {"log_time": m.log_time, "message": msgspec.to_builtins(decode(m.schema, m.data, m.encoding,
+                                                                                    m.sequence))}
+        except ValueError:
             pass
     return {"log_time": m.log_time, "message": m.data.hex()}
 

@@ -6,11 +6,10 @@ import queue
 import threading
 from collections.abc import Sequence
 
-import msgspec
 import zenoh
 
-from eventlog.bus.session import EventPublisher, schema_of
-from eventlog.files.codec import decode
+from eventlog.bus.session import EventPublisher, schema_of, seq_of_sample
+from eventlog.files.codec import PROTOBUF, decode
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from schemas import Event
 
@@ -26,23 +25,29 @@ def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: thread
 
 def _run(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: threading.Event) -> dict[str, int]:
     graph = build_graph(specs)
-    inbox: queue.Queue[tuple[str, str, bytes]] = queue.Queue()
+    inbox: queue.Queue[tuple[str, str, str, int | None, bytes]] = queue.Queue()
     publisher = EventPublisher(session)
-    subscribers = [session.declare_subscriber(
-        topic, lambda s: inbox.put((str(s.key_expr), schema_of(s.encoding)[1], s.payload.to_bytes())))
-        for topic in sorted(graph.inputs)]
+
+    def receive(sample: zenoh.Sample) -> None:
+        encoding, schema = schema_of(sample.encoding)
+        try:
+            seq = seq_of_sample(sample) if encoding == PROTOBUF else 0
+        except ValueError:
+            seq = None
+        inbox.put((str(sample.key_expr), encoding, schema, seq, sample.payload.to_bytes()))
+
+    subscribers = [session.declare_subscriber(topic, receive) for topic in sorted(graph.inputs)]
     counts = {"in": 0, "out": 0, "undecodable": 0}
     try:
         while not stop.is_set():
             try:
-                topic, schema, payload = inbox.get(timeout=0.1)
+                topic, encoding, schema, seq, payload = inbox.get(timeout=0.1)
             except queue.Empty:
                 continue
-            try:
-                event = decode(schema, payload)
-            except msgspec.DecodeError:
-                counts["undecodable"] += 1
-                continue
+            try:  # a protobuf sample without its seq attachment (None) is undecodable too
+                event = None if seq is None else decode(schema, payload, encoding, seq)
+            except ValueError:  # msgspec.DecodeError is one
+                event = None
             if not isinstance(event, Event):
                 counts["undecodable"] += 1
                 continue

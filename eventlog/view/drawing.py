@@ -14,7 +14,7 @@ from fnmatch import fnmatchcase
 
 import rerun as rr
 
-from eventlog.files.codec import decode
+from eventlog.files.codec import decodable, decode
 from eventlog.files.reader import LogMessage
 from eventlog.view import frames, kinect, laser, leap, robot, teach, text, truth  # noqa: F401  (they register handlers)
 from eventlog.view.blueprint import blueprint, layout_key
@@ -65,13 +65,14 @@ class Drawer:
         text."""
         scene, stats = self.scene, self.stats
         stats.messages += 1
-        if message.encoding != "json":
+        if not decodable(message.schema, message.encoding):
             scene.at(message.log_time, scene.current_trial)
             text.foreign(scene, message)
             stats.as_text[message.schema] += 1
             return
         try:
-            event = message.event if message.event is not None else decode(message.schema, message.data)
+            event = message.event if message.event is not None else decode(message.schema, message.data,
+                                                                            message.encoding, message.sequence)
         except ValueError as e:
             scene.at(message.log_time, scene.current_trial)
             text.unshowable(scene, message, f"does not match its schema: {e}")

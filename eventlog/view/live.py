@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import zenoh
 
-from eventlog.bus.session import KEY_ROOT, schema_of
-from eventlog.files.codec import decode
+from eventlog.bus.session import KEY_ROOT, schema_of, seq_of_sample
+from eventlog.files.codec import PROTOBUF, decodable, decode
 from eventlog.files.reader import LogMessage
 from eventlog.view.drawing import Drawer, DrawStats, selected
 from schemas import Event
@@ -39,15 +39,20 @@ def watch(session: zenoh.Session, drawer: Drawer, stop: threading.Event, topics:
     """Draw every event published under ``eventlog/**`` (only ``topics``, names or shell patterns, when given)
     until ``stop`` is set; then draw what was held back and return the counts. ``on_ready`` is called once
     the subscription is declared."""
-    inbox: queue.Queue[tuple[str, str, str, bytes]] = queue.Queue(MAX_QUEUED)
+    inbox: queue.Queue[tuple[str, str, str, bytes, int | None]] = queue.Queue(MAX_QUEUED)
     stats = LiveStats()
 
     def take(sample: zenoh.Sample) -> None:
         topic = str(sample.key_expr)
         if not selected(topic, topics):
             return
+        encoding, schema = schema_of(sample.encoding)
         try:
-            inbox.put_nowait((topic, *schema_of(sample.encoding), sample.payload.to_bytes()))
+            seq = seq_of_sample(sample) if encoding == PROTOBUF else 0
+        except ValueError:
+            seq = None
+        try:
+            inbox.put_nowait((topic, encoding, schema, sample.payload.to_bytes(), seq))
         except queue.Full:
             stats.dropped += 1
 
@@ -73,13 +78,13 @@ def watch(session: zenoh.Session, drawer: Drawer, stop: threading.Event, topics:
     return stats
 
 
-def message(topic: str, encoding: str, schema: str, payload: bytes, last_ns: int) -> LogMessage:
+def message(topic: str, encoding: str, schema: str, payload: bytes, seq: int | None, last_ns: int) -> LogMessage:
     """A received sample as a log message at its header stamp, decoded when it can be (else at ``last_ns``, the
-    latest stamp shown, and left for the drawer to report)."""
+    latest stamp shown, and left for the drawer to report). ``seq`` is that of its attachment (None: missing)."""
     event = None
-    if encoding == "json":
+    if decodable(schema, encoding) and seq is not None:
         try:
-            event = decode(schema, payload)
+            event = decode(schema, payload, encoding, seq)
         except ValueError:
             event = None
     if isinstance(event, Event):
