@@ -33,6 +33,8 @@ def record(
     buttons: Annotated[int | None, typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
     users: Annotated[int | None, typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
+    start_time: Annotated[str | None, typer.Option(
+        help="Scenario: UTC time of simulated time 0, ISO 8601 or nanoseconds (default now).")] = None,
 ) -> None:
     """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration.
 
@@ -44,11 +46,14 @@ def record(
     check_output(output, force=force)
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
     if scenario is not None:
-        from eventlog.runtime.scenarios import ScenarioArgs
+        from eventlog.runtime.scenarios import ScenarioArgs, parse_start_time
 
         given = {"trials": trials, "buttons": buttons, "users": users}
-        record_scenario(ScenarioArgs.from_options(scenario, seed, given), output, realtime)
+        start_ns = None if start_time is None else parse_start_time(start_time)
+        record_scenario(ScenarioArgs.from_options(scenario, seed, given, start_ns), output, realtime)
         return
+    if start_time is not None:
+        raise EventlogError("--start-time needs --scenario (a recording of the bus keeps its publishers' stamps)")
     stop = stop_on_signals()
     session = open_peer(listen, connect, listens=True)
     recorder = Recorder(session, output, keyexprs or [KEY_ROOT], on_stop=stop.set)
@@ -67,7 +72,8 @@ def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None
     from eventlog.runtime.scenarios import scenario_events
 
     options.check()
-    err.print(f"recording scenario {options.scenario} (seed {options.seed}) into {output}")
+    err.print(f"recording scenario {options.scenario} (seed {options.seed}, starting "
+              f"{options.metadata()['start_time']}) into {output}")
     report = record_session(scenario_events(options), output, scenario=options.scenario, seed=options.seed,
                             extra=options.metadata(), realtime=realtime)
     print_recording(output, report.recorded)

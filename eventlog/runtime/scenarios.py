@@ -3,12 +3,19 @@
 In the teach scenario the simulated user starts from the robot's proposed grasp, so each trial's
 sensor events go through the same lapel and baseline consumers that replay runs, and their
 proposal is handed back to the producer.
+
+Producers run on simulated time from 0; their stamps reach the bus as UTC, the session's start
+(``ScenarioArgs.start_ns``, fixed when it is recorded and kept in its metadata) plus simulated time.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import asdict, dataclass, field
+from datetime import UTC, datetime
+
+import msgspec
 
 from consumers.teach import Proposer
 from eventlog.errors import EventlogError
@@ -18,6 +25,8 @@ from schemas import Event, GraspPoint, TrialStart
 SCENARIOS = ("teach", "laser")
 FIELDS = {"teach": ("trials", "buttons", "frames_per_trial"), "laser": ("users",)}
 """The arguments each scenario takes (the laser scenario runs every object A-L, so no trial count)."""
+LATEST_START = datetime(2200, 1, 1, tzinfo=UTC)
+"""Stamps stay well inside int64 nanoseconds (up to 2262), which viewers' timelines use."""
 
 
 @dataclass(frozen=True)
@@ -30,15 +39,19 @@ class ScenarioArgs:
     buttons: int = 2
     users: int = 0
     frames_per_trial: int = 3
+    start_ns: int = field(default_factory=time.time_ns)
+    """UTC nanoseconds of simulated time 0: now, unless the session is recorded at a given start."""
 
     @classmethod
-    def from_options(cls, scenario: str, seed: int, given: dict[str, int | None]) -> ScenarioArgs:
+    def from_options(cls, scenario: str, seed: int, given: dict[str, int | None],
+                     start_ns: int | None = None) -> ScenarioArgs:
         """Arguments from command-line options; one that the scenario does not take is refused."""
         if scenario in FIELDS:
             wrong = [f"--{k}" for k, v in given.items() if v is not None and k not in FIELDS[scenario]]
             if wrong:
                 raise EventlogError(f"the {scenario} scenario does not take {', '.join(wrong)}")
-        return cls(scenario, seed, **{k: v for k, v in given.items() if v is not None})
+        start = {} if start_ns is None else {"start_ns": start_ns}
+        return cls(scenario, seed, **{k: v for k, v in given.items() if v is not None}, **start)
 
     def check(self) -> None:
         """Refuse arguments out of range with a one-line error."""
@@ -52,10 +65,45 @@ class ScenarioArgs:
             raise EventlogError(f"--buttons must be 1 or 2, not {self.buttons}")
         if self.users < 0:
             raise EventlogError(f"--users must be >= 0, not {self.users}")
+        if not 0 <= self.start_ns < utc_ns(LATEST_START):
+            raise EventlogError(f"--start-time must be from 1970-01-01 to {LATEST_START:%Y-%m-%d} UTC, "
+                                f"not {self.start_ns} ns")
 
     def metadata(self) -> dict[str, object]:
-        """The arguments of this scenario, for the ``session`` metadata."""
-        return {k: v for k, v in asdict(self).items() if k in FIELDS[self.scenario]}
+        """The arguments of this scenario and its start (UTC ns and ISO 8601), for the ``session`` metadata."""
+        return {**{k: v for k, v in asdict(self).items() if k in FIELDS[self.scenario]},
+                "start_ns": self.start_ns, "start_time": iso_utc(self.start_ns)}
+
+
+def utc_ns(moment: datetime) -> int:
+    """A timezone-aware datetime as integer UTC nanoseconds (exact to the microsecond)."""
+    delta = moment - datetime(1970, 1, 1, tzinfo=UTC)
+    return (delta.days * 86_400 + delta.seconds) * 1_000_000_000 + delta.microseconds * 1_000
+
+
+def parse_start_time(text: str) -> int:
+    """``--start-time``: integer UTC nanoseconds, or an ISO 8601 date and time (UTC unless it names an offset)."""
+    if text.strip().isdigit():
+        return int(text)
+    try:
+        moment = datetime.fromisoformat(text.strip())
+    except ValueError:
+        raise EventlogError(f"--start-time must be ISO 8601 (e.g. 2026-12-19T18:00:00Z) or UTC nanoseconds, "
+                            f"not {text!r}") from None
+    return utc_ns(moment if moment.tzinfo is not None else moment.replace(tzinfo=UTC))
+
+
+def iso_utc(stamp_ns: int) -> str:
+    """UTC nanoseconds as ISO 8601 with nanoseconds, e.g. ``2026-12-19T18:00:00.000000000Z``."""
+    seconds, nanos = divmod(stamp_ns, 1_000_000_000)
+    return f"{datetime.fromtimestamp(seconds, UTC):%Y-%m-%dT%H:%M:%S}.{nanos:09d}Z"
+
+
+def at_start(events: Iterable[tuple[str, Event]], start_ns: int) -> Iterator[tuple[str, Event]]:
+    """The events with their header stamps moved from simulated time to UTC: ``start_ns`` + simulated stamp."""
+    for topic, event in events:
+        header = msgspec.structs.replace(event.header, stamp_ns=start_ns + event.header.stamp_ns)
+        yield topic, msgspec.structs.replace(event, header=header)
 
 
 def baseline_proposer() -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
@@ -77,13 +125,13 @@ def baseline_proposer() -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
 
 
 def scenario_events(args: ScenarioArgs) -> Iterator[tuple[str, Event]]:
-    """The events of one scenario run, in stamp order."""
+    """The events of one scenario run, in stamp order, stamped in UTC from ``args.start_ns``."""
     args.check()
     if args.scenario == "teach":
         from producers.teach import teach_session
 
-        return teach_session(args.seed, args.trials, args.buttons, baseline_proposer(),
-                             frames_per_trial=args.frames_per_trial)
+        return at_start(teach_session(args.seed, args.trials, args.buttons, baseline_proposer(),
+                                      frames_per_trial=args.frames_per_trial), args.start_ns)
     from producers.laser_session import laser_session
 
-    return laser_session(args.seed, users=args.users)
+    return at_start(laser_session(args.seed, users=args.users), args.start_ns)

@@ -13,7 +13,7 @@ import numpy as np
 import rerun as rr
 
 SIM_TIME = "sim_time"
-"""The simulated-time timeline: every event's header stamp."""
+"""The session's timeline: every event's header stamp, UTC (the session's start plus simulated time)."""
 TRIAL = "trial"
 """The per-trial sequence timeline."""
 
@@ -82,8 +82,8 @@ def _split_by_trial(rows: _Rows) -> list[tuple[list[rr.TimeColumn], list[int]]]:
     outside = [i for i, t in enumerate(rows.trials) if t is None]
     parts = []
     if inside:
-        parts.append(([rr.TimeColumn(SIM_TIME, duration=stamps[inside].astype("timedelta64[ns]")),
+        parts.append(([rr.TimeColumn(SIM_TIME, timestamp=stamps[inside].astype("datetime64[ns]")),
                        rr.TimeColumn(TRIAL, sequence=[rows.trials[i] for i in inside])], inside))
     if outside:
-        parts.append(([rr.TimeColumn(SIM_TIME, duration=stamps[outside].astype("timedelta64[ns]"))], outside))
+        parts.append(([rr.TimeColumn(SIM_TIME, timestamp=stamps[outside].astype("datetime64[ns]"))], outside))
     return parts

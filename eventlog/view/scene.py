@@ -64,7 +64,7 @@ class Scene:
     def log(self, entity: str, *archetypes: Any, static: bool = False) -> None:
         """Log archetypes on an entity at the current time (or statically)."""
         if self._clock_moved and not static:
-            self.rec.set_time(SIM_TIME, duration=np.timedelta64(self.stamp_ns, "ns"))
+            self.rec.set_time(SIM_TIME, timestamp=np.datetime64(self.stamp_ns, "ns"))
             if self.trial is None:
                 self.rec.disable_timeline(TRIAL)
             else:
