@@ -15,6 +15,7 @@ from typing import ClassVar
 import msgspec
 
 from schemas import Event, Header
+from schemas.conventions.clock import Stamper
 
 Output = tuple[str, Event]
 """A derived event and the topic it goes on."""
@@ -51,13 +52,11 @@ class Consumer(ABC):
         missing = [f for f in self.file_params if f not in self.files]
         if missing:
             raise ValueError(f"consumer {self.name} needs the contents of {', '.join(missing)}")
-        self._seq: dict[str, int] = {}
+        self._stamper = Stamper()
 
     def header(self, topic: str, stamp_ns: int, frame_id: str = "") -> Header:
         """The next header on an output topic: its own sequence, the stamp of the causing event."""
-        seq = self._seq.get(topic, 0)
-        self._seq[topic] = seq + 1
-        return Header(seq=seq, stamp_ns=stamp_ns, frame_id=frame_id)
+        return self._stamper.header(topic, stamp_ns, frame_id)
 
     @abstractmethod
     def on_event(self, topic: str, event: Event) -> Iterable[Output]:

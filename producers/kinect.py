@@ -30,8 +30,8 @@ import numpy as np
 import pybullet as pb
 
 from schemas import CameraCalibration, FrameTransform, Header, RawImage
+from schemas.conventions.transforms import frame_transform
 
-from .frames import frame_transform
 from .scenes.objects import TABLE_HEIGHT
 
 WIDTH, HEIGHT = 640, 480

@@ -11,7 +11,7 @@ Model (figures: Shintani et al. 2021, Sec. 2.2 and /work/shared/sensor-facts.md)
 - dropouts (range 0): no return within ``MAX_RANGE``, ``DROPOUT_RATE`` at random, and ``GRAZING_DROPOUT``
   where the beam meets the surface at more than ``GRAZING_DEG``.
 
-Angles follow ``producers.laser_geometry``: beam = ray_direction(pan, tilt) in the pan-tilt frame.
+Angles follow ``schemas.conventions.laser``: beam = ray_direction(pan, tilt) in the pan-tilt frame.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from .laser_geometry import ray_direction
+from schemas.conventions.laser import ray_direction
 
 FRAME_ID = "laser"
 RATE_HZ = 100.0

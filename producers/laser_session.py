@@ -14,14 +14,15 @@ import numpy as np
 import pybullet as pb
 
 from schemas import Event, LaserButton, LaserSample, ObjectTruth, TrialStart, topics
+from schemas.conventions.clock import Stamper, ns
+from schemas.conventions.rng import seeded_rng
+from schemas.conventions.rotations import yaw_matrix
+from schemas.conventions.transforms import frame_transform, pose, vector3
 
 from . import laser
-from .clock import Stamper, ns
-from .frames import frame_transform, pose, vector3, yaw_matrix
 from .laser_user import IDEAL, DragUser, plan_drag, sample_drag_user
 from .scenes.laser_layout import PTU_POSITION, TABLE_CENTRE, TABLE_SIZE, place_object, ptu_yaw
 from .scenes.objects import OBJECTS, build_floor, build_scene, object_spec, resting_position
-from .seeds import rng_for
 
 Output = tuple[str, Event]
 
@@ -36,7 +37,7 @@ def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int
     if unknown or not objects or users < 0:
         raise ValueError(f"a laser session needs objects from {''.join(OBJECTS)} and users >= 0, "
                          f"not {''.join(objects)!r} and {users}")
-    drag_users = [IDEAL] + [sample_drag_user(rng_for(seed, _USER, k)) for k in range(users)]
+    drag_users = [IDEAL] + [sample_drag_user(seeded_rng(seed, _USER, k)) for k in range(users)]
     client = pb.connect(pb.DIRECT)
     try:
         stamper = Stamper()
@@ -44,7 +45,7 @@ def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int
         origin = np.asarray(PTU_POSITION, dtype=float)
         start, trial = 0.0, 0
         for index, object_id in enumerate(objects):
-            x, y, yaw = place_object(rng_for(seed, _PLACE, index), object_id)
+            x, y, yaw = place_object(seeded_rng(seed, _PLACE, index), object_id)
             pb.resetSimulation(physicsClientId=client)
             build_floor(client)
             build_scene(client, object_id, x, y, yaw, TABLE_CENTRE, TABLE_SIZE)
@@ -72,9 +73,9 @@ def _trial(
     yield topics.TRUTH_OBJECT, ObjectTruth(header=stamper.header(topics.TRUTH_OBJECT, t0, "world"), trial=trial,
                                            object_id=object_id, name=spec.name, pose=pose(position, yaw_matrix(yaw)),
                                            size=vector3(spec.size))
-    plan = plan_drag(rng_for(seed, _DRAG, trial, user_index), user, spec, position, yaw, origin, rotation,
+    plan = plan_drag(seeded_rng(seed, _DRAG, trial, user_index), user, spec, position, yaw, origin, rotation,
                      start + 0.2)
-    readings = laser.read(client, origin, rotation, plan.pan, plan.tilt, rng_for(seed, _SENSOR, trial))
+    readings = laser.read(client, origin, rotation, plan.pan, plan.tilt, seeded_rng(seed, _SENSOR, trial))
     for i, t in enumerate(plan.times):
         stamp = ns(float(t))
         if i == plan.press_index:

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from schemas.conventions.laser import pan_tilt_towards
+
 from .hand import min_jerk, tremor
 from .laser import RATE_HZ, sample_times
-from .laser_geometry import pan_tilt_towards
 from .scenes.objects import ObjectSpec, object_to_world
 
 DRAG_SPEED = 0.04

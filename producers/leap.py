@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from schemas import FrameTransform, Header, LeapFrame, LeapGesture, Vector3
-
-from .frames import frame_transform
+from schemas.conventions.transforms import frame_transform
 
 FRAME_ID = "leap"
 RATE_HZ = 110.0

@@ -16,14 +16,15 @@ import numpy as np
 import pybullet as pb
 
 from schemas import Event, GraspPoint, ShirtTruth, TrialStart, topics
+from schemas.conventions.clock import Stamper, ns
+from schemas.conventions.rng import seeded_rng
+from schemas.conventions.rotations import yaw_matrix
+from schemas.conventions.transforms import pose, vector3
 
 from . import kinect, leap
-from .clock import Stamper, ns
 from .collar_detector import collar_box, detect_collar, true_collar_box
-from .frames import pose, vector3, yaw_matrix
 from .scenes.objects import TABLE_HEIGHT, build_table
 from .scenes.shirt import ShirtParams, ShirtSurface, build_shirt, good_grasp, sample_shirt, shirt_surface
-from .seeds import rng_for
 from .teach_user import Correction, UserTraits, plan_correction, sample_user
 
 Output = tuple[str, Event]
@@ -54,7 +55,7 @@ def teach_session(
     client = pb.connect(pb.DIRECT)
     try:
         stamper = Stamper()
-        user = sample_user(rng_for(seed, _USER_KEY))
+        user = sample_user(seeded_rng(seed, _USER_KEY))
         start = 0.0
         for trial in range(trials):
             start = yield from _trial(client, stamper, seed, trial, buttons, frames_per_trial, user, propose, start)
@@ -68,7 +69,7 @@ def _trial(
     propose: Proposer, start: float,
 ) -> Iterator[Output]:
     """One trial's events; returns the time its last event was stamped."""
-    params = sample_shirt(rng_for(seed, trial, _SCENE), buttons)
+    params = sample_shirt(seeded_rng(seed, trial, _SCENE), buttons)
     surface = shirt_surface(params)
     pb.resetSimulation(physicsClientId=client)
     build_table(client, (0.0, 0.0), TABLE_SIZE)
@@ -86,9 +87,9 @@ def _trial(
     truth = next(e for t, e in sensing if isinstance(e, ShirtTruth))
     take_over = sensing[-1][1].header.stamp_ns / 1e9 + ROBOT_MOVE
     good = truth.grasp_position
-    correction = plan_correction(rng_for(seed, trial, _USER), user, take_over, np.array([p.x, p.y, p.z]),
+    correction = plan_correction(seeded_rng(seed, trial, _USER), user, take_over, np.array([p.x, p.y, p.z]),
                                  proposal.theta, np.array([good.x, good.y, good.z]), truth.grasp_theta)
-    return (yield from _hand(stamper, correction, rng_for(seed, trial, _NOISE, 1)))
+    return (yield from _hand(stamper, correction, seeded_rng(seed, trial, _NOISE, 1)))
 
 
 def _sensing(
@@ -102,7 +103,7 @@ def _sensing(
     yield topics.KINECT_CALIBRATION, kinect.calibration(stamper.header(topics.KINECT_CALIBRATION, t0, kinect.FRAME_ID))
     yield topics.KINECT_POSE, kinect.camera_pose(stamper.header(topics.KINECT_POSE, t0, "world"))
     yield topics.LEAP_POSE, leap.leap_pose(stamper.header(topics.LEAP_POSE, t0, "world"))
-    noise = rng_for(seed, trial, _NOISE, 0)
+    noise = seeded_rng(seed, trial, _NOISE, 0)
     stamp = t0
     for k in range(frames):
         stamp = ns(start + DEPTH_START + k / kinect.RATE_HZ)
@@ -110,7 +111,7 @@ def _sensing(
                                    kinect.noisy_depth_mm(scene, noise))
         yield topics.KINECT_DEPTH, image
     box_truth = true_collar_box(params, surface)
-    box, confidence, _ = detect_collar(rng_for(seed, trial, _DETECTOR), box_truth)
+    box, confidence, _ = detect_collar(seeded_rng(seed, trial, _DETECTOR), box_truth)
     stamp += ns(DETECTOR_LATENCY)
     yield topics.COLLAR_BOX, collar_box(stamper.header(topics.COLLAR_BOX, stamp, kinect.FRAME_ID), box, confidence)
     yield topics.TRUTH_SHIRT, _truth(stamper, stamp, trial, params, surface, box_truth)

@@ -16,9 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from schemas.conventions.rotations import wrap_half_turn
+
 from .hand import POSTURE_TREMOR_MM, Segment, trajectory, tremor
 from .leap import HandMotion, sample_times, world_to_leap
-from .scenes.shirt import wrap_half_turn
 
 SCALE = 0.5
 """Gripper displacement per hand displacement (paper Sec. 2.1: scaled down by 2)."""

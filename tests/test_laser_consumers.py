@@ -7,9 +7,9 @@ import pytest
 
 from consumers import ConsumerGraph
 from consumers.laser import LaserDrag, LaserGraspPose
-from consumers.laser.transforms import pose_matrix, transform_matrix
-from producers.laser_geometry import pan_tilt_towards
 from schemas import FrameTransform, Header, LaserButton, LaserSample, Quaternion, TrialStart, Vector3, topics
+from schemas.conventions.laser import pan_tilt_towards
+from schemas.conventions.transforms import pose_matrix, transform_matrix
 from schemas.laser import DragPoints, LaserGrasp
 
 

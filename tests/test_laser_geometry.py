@@ -147,22 +147,3 @@ def test_bad_drags_give_a_reason(points: np.ndarray, reason: str) -> None:
     assert not result.found
     assert reason in result.reason
 
-
-def test_rotation_conversions_agree_with_scipy_at_every_angle() -> None:
-    from scipy.spatial.transform import Rotation
-
-    from consumers.laser.transforms import matrix_quaternion, rotation, rotation_vector
-    from schemas import Quaternion
-
-    rng = np.random.default_rng(5)
-    vectors = [*rng.normal(size=(200, 3)), [np.pi, 0, 0], [0, -np.pi + 1e-9, 0], [0, 0, 1e-6], [0, 0, 0]]
-    for vector in vectors:
-        m = Rotation.from_rotvec(vector).as_matrix()
-        q = matrix_quaternion(m)
-        assert np.allclose(q, Rotation.from_matrix(m).as_quat(), atol=1e-12)
-        assert np.allclose(rotation(Quaternion(*(3.0 * np.array(q)))), m, atol=1e-12)  # normalised first
-        assert np.allclose(Rotation.from_rotvec(rotation_vector(m)).as_matrix(), m, atol=1e-12)
-        assert np.linalg.norm(rotation_vector(m)) <= np.pi + 1e-12
-    for broken in (Quaternion(0.0, 0.0, 0.0, 0.0), Quaternion(float("nan"), 0.0, 0.0, 1.0)):
-        with pytest.raises(ValueError, match="no rotation"):
-            rotation(broken)

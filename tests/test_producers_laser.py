@@ -10,11 +10,11 @@ import pybullet as pb
 import pytest
 
 from producers import laser
-from producers.laser_geometry import pan_tilt_towards, point_from_sample, ray_direction
 from producers.laser_user import IDEAL, plan_drag, sample_drag_user
 from producers.scenes.objects import build_floor, build_scene, object_spec, object_to_world, resting_position
 from producers.scenes.primitives import box, build_compound
-from producers.seeds import rng_for
+from schemas.conventions.laser import pan_tilt_towards, point_from_sample, ray_direction
+from schemas.conventions.rng import seeded_rng
 
 FACE_X = 1.2
 """The box's front face: the plane x = 1.2 m in front of the pan-tilt origin."""
@@ -52,7 +52,7 @@ def _face_grid(n: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
 
 def test_points_on_a_known_face_lie_on_its_plane_within_the_noise(client: int) -> None:
     pan, tilt = _face_grid(4000, 0.02)
-    readings = laser.read(client, ORIGIN, LEVEL, pan, tilt, rng_for(0, 0))
+    readings = laser.read(client, ORIGIN, LEVEL, pan, tilt, seeded_rng(0, 0))
     ok = readings.range_m > 0
     points = point_from_sample(pan[ok], tilt[ok], readings.range_m[ok])
     off_plane = points[:, 0] - FACE_X
@@ -76,7 +76,7 @@ def test_mixed_pixels_at_the_silhouette_follow_the_model(client: int) -> None:
     rng = np.random.default_rng(2)
     z = 0.5 + BOX_HALF[2] + rng.uniform(-0.004, 0.004, n)
     pan, tilt = pan_tilt_towards(np.stack([np.full(n, FACE_X), rng.uniform(-0.1, 0.1, n), z], axis=1))
-    readings = laser.read(client, ORIGIN, LEVEL, pan, tilt, rng_for(0, 1))
+    readings = laser.read(client, ORIGIN, LEVEL, pan, tilt, seeded_rng(0, 1))
     straddle = readings.straddling
     assert straddle.sum() > 300
     share = readings.mixed[straddle].sum() / ((readings.range_m > 0) & straddle).sum()
@@ -93,7 +93,7 @@ def test_mixed_pixels_at_the_silhouette_follow_the_model(client: int) -> None:
 
 
 def test_no_return_is_a_dropout(client: int) -> None:
-    readings = laser.read(client, ORIGIN, LEVEL, np.array([math.pi]), np.array([0.3]), rng_for(0, 2))
+    readings = laser.read(client, ORIGIN, LEVEL, np.array([math.pi]), np.array([0.3]), seeded_rng(0, 2))
     assert readings.range_m[0] == 0.0 and readings.true_range[0] == 0.0
 
 

@@ -10,17 +10,17 @@ from scipy.signal import periodogram
 
 from producers import leap
 from producers.hand import min_jerk, tremor
-from producers.seeds import rng_for
 from producers.teach_user import SCALE, Correction, plan_correction, sample_user
 from schemas import Header
+from schemas.conventions.rng import seeded_rng
 
 PROPOSAL = np.array([0.28, 0.03, 0.235])
 GOOD = np.array([0.31, -0.02, 0.234])
 
 
 def _correction(seed: int) -> Correction:
-    user = sample_user(rng_for(seed, 0))
-    return plan_correction(rng_for(seed, 1), user, 10.0, PROPOSAL, 0.3, GOOD, -0.1)
+    user = sample_user(seeded_rng(seed, 0))
+    return plan_correction(seeded_rng(seed, 1), user, 10.0, PROPOSAL, 0.3, GOOD, -0.1)
 
 
 def test_minimum_jerk_profile() -> None:
@@ -45,7 +45,7 @@ def test_tremor_spectrum_peaks_between_8_and_12_hz() -> None:
     for seed in range(3):
         correction = _correction(seed)
         motion = correction.motion
-        palm, _, _, _ = leap.measure(motion, rng_for(seed, 2))
+        palm, _, _, _ = leap.measure(motion, seeded_rng(seed, 2))
         # The hold before the tap: the hand is still but for tremor and sensor noise.
         hold = (motion.times > correction.tap_time - 0.9) & (motion.times < correction.tap_time - 0.15)
         t, p = motion.times[hold], palm[hold]
@@ -73,7 +73,7 @@ def test_teleoperation_of_the_simulated_hand_ends_at_the_users_aim() -> None:
     assert (tf.parent_frame_id, tf.child_frame_id) == ("world", "leap")
     for seed in range(4):
         correction = _correction(seed)
-        palm, direction, _, tips = leap.measure(correction.motion, rng_for(seed, 3))
+        palm, direction, _, tips = leap.measure(correction.motion, seeded_rng(seed, 3))
         at_tap = int(np.searchsorted(correction.motion.times, correction.tap_time))
         gripper = PROPOSAL + SCALE * rotation @ (palm[at_tap] - palm[0]) / 1000.0
         world_dir = direction @ rotation.T

@@ -10,11 +10,11 @@ import pytest
 from producers import kinect
 from producers.collar_detector import OFF_RATE, detect_collar, true_collar_box
 from producers.scenes import shirt
-from producers.seeds import rng_for
+from schemas.conventions.rng import seeded_rng
 
 
 def _shirt(seed: int, buttons: int) -> tuple[shirt.ShirtParams, shirt.ShirtSurface]:
-    params = shirt.sample_shirt(rng_for(seed, 0), buttons)
+    params = shirt.sample_shirt(seeded_rng(seed, 0), buttons)
     return params, shirt.shirt_surface(params)
 
 
@@ -72,7 +72,7 @@ def test_collar_box_contains_the_true_collar_in_most_trials() -> None:
     draws = 2000
     for k in range(draws):
         truth = truths[k % len(truths)]
-        box, confidence, is_off = detect_collar(rng_for(k, 1), truth)
+        box, confidence, is_off = detect_collar(seeded_rng(k, 1), truth)
         off += is_off
         inside = box[0] <= truth[0] and box[1] <= truth[1] and box[2] >= truth[2] and box[3] >= truth[3]
         contains += inside

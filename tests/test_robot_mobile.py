@@ -10,13 +10,13 @@ import pytest
 
 from consumers import ConsumerGraph
 from consumers.laser import LaserDrag, LaserGraspPose
-from consumers.laser.transforms import homogeneous, matrix_pose
 from consumers.robots import MobileGrasp
 from consumers.robots.manipulator import MobileManipulator, max_reach
 from consumers.robots.planning import MobileParams, plan_grasp
 from consumers.robots.sim import connect, disconnect
 from producers.laser_session import laser_session
 from schemas import FrameTransform, Header, ObjectTruth, Pose, Quaternion, Vector3, topics
+from schemas.conventions.transforms import homogeneous, matrix_pose
 from schemas.laser import LaserGrasp, LaserGraspResult
 
 

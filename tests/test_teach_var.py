@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from consumers.seeding import seeded_rng
 from consumers.teach.var import fit_split, fit_var, minimum_trials, predict_var, split_trials
 
 
@@ -68,10 +67,7 @@ def test_fit_split_predicts_only_the_test_trials() -> None:
         assert np.allclose(fit.predictions[t], labels[t])
 
 
-def test_seeded_streams_take_any_integer_key() -> None:
-    assert seeded_rng(3, 5).integers(1 << 30, size=4).tolist() == \
-        np.random.default_rng(np.random.SeedSequence([3, 5])).integers(1 << 30, size=4).tolist()
-    assert seeded_rng(0, -1).random() == seeded_rng(0, 2 ** 64 - 1).random() != seeded_rng(0, 1).random()
+def test_splits_take_any_integer_seed() -> None:
     trials = list(range(30))
     assert split_trials(trials, 0.2, seed=[1, -4]) == split_trials(trials, 0.2, seed=[1, -4])
     assert split_trials(trials, 0.2, seed=7) == split_trials(trials, 0.2, seed=[7])

@@ -8,15 +8,15 @@ from dataclasses import dataclass, field
 import msgspec
 import numpy as np
 
-from producers.laser_geometry import point_from_sample
 from schemas import Event, LaserButton, LaserSample, TrialStart, topics
+from schemas.conventions.laser import point_from_sample
+from schemas.conventions.transforms import vector3
 from schemas.laser import DragPoints
 
 from ..base import Consumer, Output
-from .transforms import vector3
 
 LASER_FRAME = "laser"
-"""The pan-tilt frame's name (producers/laser_geometry.py)."""
+"""The pan-tilt frame's name (schemas/conventions/laser.py)."""
 
 
 @dataclass

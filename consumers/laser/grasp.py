@@ -8,11 +8,12 @@ import msgspec
 import numpy as np
 
 from schemas import Event, FrameTransform, Header, Pose, topics
+from schemas.conventions.rotations import quaternion
+from schemas.conventions.transforms import checked_transform, homogeneous, matrix_pose, vector3
 from schemas.laser import DragPoints, LaserGrasp
 
 from ..base import Consumer, Output
 from .instruction import Instruction, InstructionParams, drag_rng, instruct
-from .transforms import checked_transform, homogeneous, matrix_pose, quaternion, vector3
 
 
 class LaserGraspPose(Consumer):

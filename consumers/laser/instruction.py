@@ -12,7 +12,8 @@ from dataclasses import dataclass, field, replace
 import msgspec
 import numpy as np
 
-from ..seeding import seeded_rng
+from schemas.conventions.rng import seeded_rng
+
 from .frame import grasp_rotation
 from .outliers import hampel_keep, longest_run
 from .plane import robust_plane
@@ -27,7 +28,7 @@ class InstructionParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True)
     """
 
     seed: int = 0
-    """Seeds RANSAC; each drag draws from SeedSequence([seed, trial, drag sequence number])."""
+    """Seeds RANSAC; each drag draws from ``seeded_rng(seed, trial, drag sequence number)``."""
     min_points: int = 10
     spike_half_window: int = 3
     spike_sigmas: float = 3.0

@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from schemas import CameraCalibration, FrameTransform, Quaternion, RawImage, Vector3
+from schemas import CameraCalibration, FrameTransform, RawImage
+from schemas.conventions.rotations import rotation
+from schemas.conventions.transforms import array
 
 
 class InputError(ValueError):
@@ -47,20 +49,6 @@ class Intrinsics:
         return float(self.fx * p[0] / z + self.cx), float(self.fy * p[1] / z + self.cy), z
 
 
-def rotation_matrix(q: Quaternion) -> np.ndarray:
-    """The 3x3 rotation of a (not necessarily unit) quaternion."""
-    x, y, z, w = q.x, q.y, q.z, q.w
-    n = x * x + y * y + z * z + w * w
-    if not (np.isfinite(n) and n > 1e-12):
-        raise InputError(f"rotation quaternion ({x}, {y}, {z}, {w}) is zero or not finite")
-    s = 2.0 / n
-    return np.array([
-        [1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
-        [s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w)],
-        [s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y)],
-    ])
-
-
 @dataclass(frozen=True, slots=True)
 class Rigid:
     """A rigid transform child -> parent: p_parent = R p_child + t."""
@@ -70,26 +58,19 @@ class Rigid:
 
     @classmethod
     def from_transform(cls, tf: FrameTransform) -> Rigid:
-        t = vector(tf.translation)
+        t = array(tf.translation)
         if not np.all(np.isfinite(t)):
             raise InputError(f"transform {tf.parent_frame_id} -> {tf.child_frame_id} has a non-finite translation")
-        return cls(rotation_matrix(tf.rotation), t)
+        try:
+            return cls(rotation(tf.rotation), t)
+        except ValueError as e:
+            raise InputError(f"transform {tf.parent_frame_id} -> {tf.child_frame_id}: {e}") from None
 
     def apply(self, p: np.ndarray) -> np.ndarray:
         return self.R @ p + self.t
 
     def inverse_apply(self, p: np.ndarray) -> np.ndarray:
         return self.R.T @ (p - self.t)
-
-
-def vector(v: Vector3) -> np.ndarray:
-    """A schemas Vector3 as a numpy array."""
-    return np.array([v.x, v.y, v.z])
-
-
-def as_vector3(p: np.ndarray) -> Vector3:
-    """A numpy 3-vector as a schemas Vector3 (plain floats)."""
-    return Vector3(float(p[0]), float(p[1]), float(p[2]))
 
 
 def depth_metres(image: RawImage) -> np.ndarray:
@@ -108,6 +89,3 @@ def depth_metres(image: RawImage) -> np.ndarray:
     return mm.astype(np.float32) * np.float32(1e-3)
 
 
-def wrap_half_turn(theta: float) -> float:
-    """An axis direction angle wrapped to [-pi/2, pi/2) (a gripper yaw is symmetric by pi)."""
-    return float((theta + np.pi / 2) % np.pi - np.pi / 2)

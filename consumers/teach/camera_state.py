@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from schemas import CameraCalibration, Event, FrameTransform, GraspPoint, Header, topics
+from schemas.conventions.rotations import wrap_half_turn
+from schemas.conventions.transforms import vector3
 
-from .camera import InputError, Intrinsics, Rigid, as_vector3, wrap_half_turn
+from .camera import InputError, Intrinsics, Rigid
 
 CAMERA_TOPICS = (topics.KINECT_CALIBRATION, topics.KINECT_POSE)
 
@@ -53,5 +55,5 @@ class CameraState:
               found: bool = True, reason: str = "") -> GraspPoint:
         """A grasp event at pixel (u, v), depth z, yaw theta, with its world position."""
         return GraspPoint(header=header, trial=trial, source=source, u=float(u), v=float(v), z=float(z),
-                          theta=wrap_half_turn(theta), position=as_vector3(self.world(u, v, z)),
+                          theta=wrap_half_turn(theta), position=vector3(self.world(u, v, z)),
                           found=found, reason=reason)

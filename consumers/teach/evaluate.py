@@ -17,6 +17,8 @@ import msgspec
 import numpy as np
 
 from schemas import CollarBox, Event, GraspPoint, Header, ShirtTruth, TrialStart, topics
+from schemas.conventions.rotations import wrap_half_turn
+from schemas.conventions.transforms import array
 from schemas.teach import (
     BASELINE_GRASP,
     GRASP_FEATURES,
@@ -37,7 +39,6 @@ from schemas.teach import (
 )
 
 from ..base import Output
-from .camera import vector, wrap_half_turn
 from .camera_state import CAMERA_TOPICS, CameraState
 from .lapel import score_map
 from .skips import TeachConsumer
@@ -151,12 +152,12 @@ class TeachEvaluator(TeachConsumer):
     def _error(self, grasp: GraspPoint, user: GraspPoint, truth: ShirtTruth) -> GraspError:
         if not grasp.found:
             return GraspError(trial=grasp.trial, source=grasp.source, found=False, reason=grasp.reason)
-        p = vector(grasp.position)
-        truth_cm = 100.0 * float(np.linalg.norm(p - vector(truth.grasp_position)))
+        p = array(grasp.position)
+        truth_cm = 100.0 * float(np.linalg.norm(p - array(truth.grasp_position)))
         on_shirt = self._on_shirt(grasp, truth)
         return GraspError(
             trial=grasp.trial, source=grasp.source, found=True,
-            error_cm=100.0 * float(np.linalg.norm(p - vector(user.position))),
+            error_cm=100.0 * float(np.linalg.norm(p - array(user.position))),
             z_error_mm=1000.0 * (grasp.z - user.z), theta_error_rad=wrap_half_turn(grasp.theta - user.theta),
             truth_error_cm=truth_cm, on_shirt=on_shirt, near_upper_centre=truth_cm <= self.params.near_cm)
 
@@ -206,7 +207,7 @@ class TeachEvaluator(TeachConsumer):
 
 
 def _distance_cm(a: GraspPoint, b: GraspPoint) -> float:
-    return 100.0 * float(np.linalg.norm(vector(a.position) - vector(b.position)))
+    return 100.0 * float(np.linalg.norm(array(a.position) - array(b.position)))
 
 
 def summarise(source: str, rows: list[GraspError]) -> SourceSummary:

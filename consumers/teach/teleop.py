@@ -18,22 +18,13 @@ from typing import Annotated, Literal
 import msgspec
 import numpy as np
 
-from schemas import (
-    Event,
-    FrameTransform,
-    GraspPoint,
-    LeapFrame,
-    LeapGesture,
-    Pose,
-    Quaternion,
-    RobotCommand,
-    TrialStart,
-    topics,
-)
+from schemas import Event, FrameTransform, GraspPoint, LeapFrame, LeapGesture, Pose, RobotCommand, TrialStart, topics
+from schemas.conventions.rotations import wrap_turn, yaw_quaternion
+from schemas.conventions.transforms import array, vector3
 from schemas.teach import BASELINE_GRASP, TEACH_COMMAND, USER_GRASP
 
 from ..base import Output
-from .camera import InputError, Rigid, as_vector3, vector
+from .camera import InputError, Rigid
 from .camera_state import CAMERA_TOPICS, CameraState
 from .lowpass import CausalLowPass
 from .skips import TeachConsumer
@@ -50,16 +41,6 @@ class TeleopParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Butterworth cut-off, normalised to Nyquist, between 0 and 1 (paper Sec. 2.1: 0.5)."""
     scale: Annotated[float, msgspec.Meta(ge=0.0, le=10.0)] = 0.5
     """Hand motion is scaled down by 2 before it reaches the robot (paper Sec. 2.1); 0 to 10."""
-
-
-def yaw_quaternion(theta: float) -> Quaternion:
-    """The rotation by theta about the world vertical."""
-    return Quaternion(0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2))
-
-
-def wrap_turn(angle: float) -> float:
-    """An angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 class Teleoperation(TeachConsumer):
@@ -130,7 +111,7 @@ class Teleoperation(TeachConsumer):
             return []
         if self.leap is None or self.proposal is None:
             return self._unready(topic, frame.header.stamp_ns)
-        raw_palm, raw_direction = vector(frame.palm_position), vector(frame.palm_direction)
+        raw_palm, raw_direction = array(frame.palm_position), array(frame.palm_direction)
         if not (np.all(np.isfinite(raw_palm)) and np.all(np.isfinite(raw_direction))):
             if self.reported_bad_frame:
                 return []
@@ -144,7 +125,7 @@ class Teleoperation(TeachConsumer):
         yaw = math.atan2(pointing[1], pointing[0])
         if self.origin is None:
             self.origin = (displacement, yaw)
-        start = vector(self.proposal.position)
+        start = array(self.proposal.position)
         position = start + self.params.scale * (displacement - self.origin[0])
         theta = self.proposal.theta + wrap_turn(yaw - self.origin[1])
         self.target = (position, theta)
@@ -160,7 +141,7 @@ class Teleoperation(TeachConsumer):
         if missing:
             return [self.skip(topic, f"{missing}, cannot project the user's grasp", stamp)]
         if self.target is None:
-            self.target = (vector(self.proposal.position), self.proposal.theta)
+            self.target = (array(self.proposal.position), self.proposal.theta)
         position, theta = self.target
         try:
             u, v, z = self.camera.image(position)
@@ -176,5 +157,5 @@ class Teleoperation(TeachConsumer):
         position, theta = self.target
         command = RobotCommand(header=self.header(TEACH_COMMAND, stamp, self.camera.world_frame), robot=ROBOT,
                                kind=kind, trial=self.trial,
-                               target=Pose(as_vector3(position), yaw_quaternion(theta)))
+                               target=Pose(vector3(position), yaw_quaternion(theta)))
         return TEACH_COMMAND, command

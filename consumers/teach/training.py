@@ -21,9 +21,11 @@ import msgspec
 import numpy as np
 
 from schemas import Event, RawImage, ShirtTruth, TrialStart, topics
+from schemas.conventions.rng import seeded_rng
+from schemas.conventions.rotations import rotation
+from schemas.conventions.transforms import array
 
-from ..seeding import seeded_rng
-from .camera import InputError, Intrinsics, Rigid, depth_metres, rotation_matrix, vector
+from .camera import InputError, Intrinsics, Rigid, depth_metres
 from .camera_state import CAMERA_TOPICS, CameraState
 from .collar import Box, collar_descriptors, fuse_depth
 from .finddd import FindddParams
@@ -75,7 +77,7 @@ def shirt_x(depth: np.ndarray, box: Box, intr: Intrinsics, camera: Rigid, truth:
     u, v = np.meshgrid(np.arange(u0, u1, dtype=float), np.arange(v0, v1, dtype=float))
     cam = np.stack([(u - intr.cx) * depth / intr.fx, (v - intr.cy) * depth / intr.fy, depth], axis=-1)
     world = cam @ camera.R.T + camera.t
-    shirt = Rigid(rotation_matrix(truth.pose.orientation), vector(truth.pose.position))
+    shirt = Rigid(rotation(truth.pose.orientation), array(truth.pose.position))
     return (world - shirt.t) @ shirt.R[:, 0]
 
 

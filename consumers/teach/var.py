@@ -10,10 +10,10 @@ import msgspec
 import numpy as np
 
 from schemas import CollarBox, Event, GraspPoint, Header, TrialStart, topics
+from schemas.conventions.rng import seeded_rng
 from schemas.teach import GRASP_FEATURES, USER_GRASP, VAR_GRASP, VAR_MODEL, GraspFeatures, VarModel
 
 from ..base import Output
-from ..seeding import seeded_rng
 from .camera_state import CAMERA_TOPICS, CameraState
 from .skips import TeachConsumer
 

@@ -6,13 +6,13 @@ import numpy as np
 import rerun as rr
 from scipy.spatial import cKDTree
 
-from consumers.laser.transforms import quaternion
 from eventlog.files.reader import LogMessage
 from eventlog.view.frames import AXIS_LENGTH, LASER, transform
 from eventlog.view.registry import shows
 from eventlog.view.scene import LOG, PLOTS, REPORTS, Scene, entity_path
-from producers.laser_geometry import point_from_sample
 from schemas import DragPoints, LaserButton, LaserEvaluation, LaserGrasp, LaserGraspResult, LaserSample, Vector3
+from schemas.conventions.laser import point_from_sample
+from schemas.conventions.rotations import quaternion
 
 SPOT = f"{LASER}/spot"
 DRAG = f"{LASER}/drag"

@@ -14,7 +14,6 @@ import numpy as np
 import pybullet as pb
 import rerun as rr
 
-from consumers.laser.transforms import quaternion
 from consumers.robots.arm import Arm
 from consumers.robots.execution import BASE_JOINT_NAMES, ROBOT_FRAME
 from consumers.robots.manipulator import MobileManipulator, robot_frame
@@ -22,6 +21,7 @@ from consumers.robots.panda import Panda
 from consumers.robots.sim import connect, disconnect
 from consumers.robots.teach_arm import ROBOT as TEACH_ROBOT
 from consumers.robots.teach_arm import TeachArmParams
+from schemas.conventions.rotations import quaternion
 
 TEACH_ARM_BASE = TeachArmParams().base
 """Where the teach arm stands (its consumer's default), in the world."""

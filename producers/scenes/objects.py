@@ -28,6 +28,8 @@ from typing import Literal
 import numpy as np
 import pybullet as pb
 
+from schemas.conventions import rotations
+
 from .primitives import RGBA, Part, Vec3, bounds, box, build_compound, cylinder, ring, shifted, sphere
 
 TABLE_HEIGHT = 0.22
@@ -191,15 +193,13 @@ def object_spec(object_id: str) -> ObjectSpec:
 
 
 def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    """The (x, y, z, w) quaternion of a rotation by ``yaw`` about world z."""
-    return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+    """pybullet's (x, y, z, w) orientation of a rotation by ``yaw`` about world z."""
+    return rotations.xyzw(rotations.yaw_quaternion(yaw))
 
 
 def object_to_world(points: np.ndarray | Sequence[Vec3], position: Sequence[float], yaw: float) -> np.ndarray:
     """Object-frame points (N, 3) in the world, for an object placed at ``position``, ``yaw``."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return np.asarray(points, dtype=float) @ rot.T + np.asarray(position, dtype=float)
+    return np.asarray(points, dtype=float) @ rotations.yaw_matrix(yaw).T + np.asarray(position, dtype=float)
 
 
 def resting_position(object_id: str, x: float, y: float, table_height: float = TABLE_HEIGHT) -> Vec3:

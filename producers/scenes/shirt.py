@@ -21,6 +21,8 @@ import cv2
 import numpy as np
 import pybullet as pb
 
+from schemas.conventions.rotations import wrap_half_turn
+
 from .objects import TABLE_HEIGHT
 
 GRID_STEP = 0.003
@@ -246,6 +248,3 @@ def good_grasp(params: ShirtParams, surface: ShirtSurface) -> tuple[np.ndarray, 
     return world, wrap_half_turn(params.yaw)
 
 
-def wrap_half_turn(angle: float) -> float:
-    """An axis direction wrapped to [-pi/2, pi/2)."""
-    return (angle + 0.5 * math.pi) % math.pi - 0.5 * math.pi
