@@ -1,0 +1,86 @@
+"""The layering rules, read from the imports of every module (module- and function-level alike):
+consumers import neither producers nor the eventlog shell; producers and consumers import no zenoh,
+mcap or rerun; schemas import nothing of ours but schemas."""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterator
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OURS = {"schemas", "producers", "consumers", "eventlog", "tests"}
+TRANSPORTS = {"zenoh", "mcap", "rerun"}
+FORBIDDEN = {
+    "consumers": {"producers", "eventlog"} | TRANSPORTS,
+    "producers": TRANSPORTS,
+    "schemas": OURS - {"schemas"},
+}
+"""Top-level package -> the top-level modules it may not import."""
+
+KNOWN_OFFENDERS = {
+    ("consumers/robots/execution.py", "producers.scenes.objects"),
+    ("consumers/robots/manipulator.py", "producers.scenes.objects"),
+    ("consumers/robots/mobile.py", "producers.scenes.objects"),
+    ("consumers/robots/planning.py", "producers.scenes.laser_layout"),
+    ("consumers/robots/planning.py", "producers.scenes.objects"),
+    ("consumers/robots/teach_arm.py", "producers.scenes.objects"),
+}
+"""Imports that break the rules today and are being removed (issue 12: the robots become drivers in
+producers/robots). The test fails when one of them no longer offends, so the list only shrinks."""
+
+
+def imported_modules(source: str, package: str) -> Iterator[str]:
+    """The absolute name of every module ``source`` (a module of ``package``) imports, at any depth,
+    relative imports resolved."""
+    parts = package.split(".")
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            yield from (alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = parts[:len(parts) - node.level + 1] if node.level else []
+            yield ".".join([*base, *([node.module] if node.module else [])])
+
+
+def package_of(path: Path) -> str:
+    """The package a module file belongs to (for ``__init__.py``, its own)."""
+    return ".".join(path.relative_to(ROOT).parent.parts)
+
+
+def offences() -> set[tuple[str, str]]:
+    """(file, imported module) for every import a rule forbids."""
+    found = set()
+    for top, forbidden in FORBIDDEN.items():
+        for path in sorted((ROOT / top).rglob("*.py")):
+            for module in imported_modules(path.read_text(), package_of(path)):
+                if module.split(".")[0] in forbidden:
+                    found.add((path.relative_to(ROOT).as_posix(), module))
+    return found
+
+
+def test_no_module_breaks_the_layering_rules() -> None:
+    assert sorted(offences() - KNOWN_OFFENDERS) == []
+
+
+def test_the_known_offenders_still_offend_so_the_list_only_shrinks() -> None:
+    assert sorted(KNOWN_OFFENDERS - offences()) == [], "remove the entries that no longer offend"
+
+
+def test_relative_and_function_level_imports_are_seen() -> None:
+    source = """
+import numpy as np
+from . import sibling
+from ..base import Consumer
+from schemas.conventions import rng
+
+
+def later():
+    import zenoh
+    from producers.kinect import project
+    from ..robots import sim
+    if True:
+        from mcap.reader import make_reader
+"""
+    assert sorted(imported_modules(source, "consumers.laser")) == [
+        "consumers.base", "consumers.laser", "consumers.robots", "mcap.reader", "numpy", "producers.kinect",
+        "schemas.conventions", "zenoh"]
