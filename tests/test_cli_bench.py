@@ -1,4 +1,5 @@
-"""``eventlog bench record``: its JSON report, and depth frames that look like a Kinect's, not noise."""
+"""``eventlog bench record``: its JSON report (depth frames in protobuf and in JSON), and depth frames that look like
+a Kinect's, not noise."""
 
 from __future__ import annotations
 
@@ -14,13 +15,19 @@ def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(c
     assert report["bench"] == "record"
     assert report["machine"]["cpu_count"] >= 1 and report["machine"]["python"].startswith("CPython 3.")
     assert {"eventlog", "eclipse-zenoh", "mcap", "msgspec"} <= set(report["versions"])
-    for name, count in (("small_events", 300), ("depth_frames", 3)):
+    for name, count in (("small_events", 300), ("depth_frames", 3), ("depth_frames_json", 3)):
         result = report["results"][name]
         assert result["messages"] == count and result["recorder"]["recorded_messages"] == count
         assert result["recorder"]["messages_per_s"] > 0 and result["mcap_writer"]["mb_per_s"] > 0
         ratio = result["recorder"]["messages_per_s"] / result["mcap_writer"]["messages_per_s"]
         assert result["ratio"] == round(ratio, 3)
         assert result["meets_goal"] == (result["ratio"] >= result["goal"])
+    protobuf, json_frames = report["results"]["depth_frames"], report["results"]["depth_frames_json"]
+    compared = report["protobuf_vs_json"]
+    assert compared["payload_bytes_ratio"] == round(protobuf["payload_bytes"] / json_frames["payload_bytes"], 3)
+    assert 0.7 < compared["payload_bytes_ratio"] < 0.8  # raw 16-bit pixels instead of base64 (4/3 as many bytes)
+    assert compared["file_bytes_ratio"] == round(protobuf["recorder"]["file_bytes"] /
+                                                 json_frames["recorder"]["file_bytes"], 3)
 
 
 def test_bench_record_refuses_an_empty_workload(cli) -> None:

@@ -13,6 +13,7 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 from rerun.chunk import McapReader
 
+from eventlog.bench.replay import as_json
 from eventlog.bus.player import play
 from eventlog.bus.recorder import Recorder
 from eventlog.bus.session import EventPublisher
@@ -183,3 +184,13 @@ def test_the_recorder_keeps_each_topic_in_the_encoding_it_came_in_and_bad_protob
                        InvalidMessage.__schema__: "jsonschema"}
     assert [("json message on a topic recorded as protobuf" in errors[0]), "no seq attachment" in errors[1],
             "not a foxglove.FrameTransform" in errors[2]] == [True, True, True]
+
+
+def test_the_replay_bench_json_copy_holds_the_same_events_all_in_json(session, tmp_path: Path) -> None:
+    events, path = session
+    as_json(path, tmp_path / "json.mcap")
+    with LogReader(path) as original, LogReader(tmp_path / "json.mcap") as copy:
+        assert {c.message_encoding for c in copy.contents.channels.values()} == {"json"}
+        assert {s.encoding for s in copy.contents.schemas.values()} == {"jsonschema"}
+        assert [m.name for m in copy.contents.metadata] == [m.name for m in original.contents.metadata]
+        assert _by_topic(list(copy.events())) == _by_topic(events)

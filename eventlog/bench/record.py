@@ -1,7 +1,9 @@
 """``eventlog bench record``: recording throughput over zenoh loopback beside plain ``mcap.Writer``.
 
-Two workloads: small events (laser samples, about 100 B of JSON each) and Kinect depth frames
-(640x480 16UC1 of a smooth table-and-shirt surface with the Kinect's noise and quantisation).
+Three workloads: small events (laser samples, about 100 B of JSON each) and Kinect depth frames
+(640x480 16UC1 of a smooth table-and-shirt surface with the Kinect's noise and quantisation), the
+frames twice: as the protobuf foxglove.RawImage they travel as, and as the JSON (data in base64) they
+replace; ``protobuf_vs_json`` compares the two.
 The recorder is a real ``eventlog record`` process listening on a free loopback port; this process
 publishes pre-encoded payloads into it as fast as zenoh takes them and stops it with SIGTERM once it
 reports every sample taken; its time runs until the file is closed (ends with the MCAP magic). The same
@@ -26,13 +28,13 @@ from mcap.writer import CompressionType, IndexType, Writer
 from eventlog.bench import throughput
 from eventlog.bus.session import EventPublisher, free_endpoint, open_session
 from eventlog.errors import EventlogError
-from eventlog.files.codec import encode
+from eventlog.files.codec import JSON, PROTOBUF, encode, encode_json
 from eventlog.files.reader import LogReader, ends_with_magic
-from eventlog.files.writer import CHUNK_BYTES, _schema_bytes
+from eventlog.files.writer import CHUNK_BYTES, schema_record
 from eventlog.runtime.recording import FlowControl, wait_until_connected
 from schemas import Event, Header, LaserSample, RawImage, topics
 
-GOALS = {"small_events": 0.3, "depth_frames": 0.7}
+GOALS = {"small_events": 0.3, "depth_frames": 0.7, "depth_frames_json": 0.7}
 """Recorder throughput over plain mcap.Writer throughput each workload should reach."""
 WIDTH, HEIGHT = 640, 480
 LASER_PERIOD_NS = 1_000_000
@@ -50,6 +52,7 @@ class Workload:
     event_type: type[Event]
     payloads: list[bytes]
     stamps: list[int]
+    encoding: str = JSON
 
     @property
     def schema(self) -> str:
@@ -97,15 +100,17 @@ def kinect_depth(surface: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.where(holes, 0, np.round(z * 1000)).astype(np.uint16)
 
 
-def depth_frames(count: int, seed: int) -> Workload:
-    """``count`` Kinect depth frames at 30 Hz of one scene, each with its own noise."""
+def depth_frames(count: int, seed: int, encoding: str = PROTOBUF) -> Workload:
+    """``count`` Kinect depth frames at 30 Hz of one scene, each with its own noise, in ``encoding``."""
     rng = np.random.default_rng(seed)
     surface = depth_surface(rng)
     stamps = [i * DEPTH_PERIOD_NS for i in range(count)]
-    payloads = [encode(RawImage(header=Header(seq=i, stamp_ns=stamps[i], frame_id="kinect"), width=WIDTH,
-                                height=HEIGHT, encoding="16UC1", step=2 * WIDTH,
-                                data=kinect_depth(surface, rng).tobytes())) for i in range(count)]
-    return Workload("depth_frames", topics.KINECT_DEPTH, RawImage, payloads, stamps)
+    as_bytes = encode_json if encoding == JSON else encode
+    payloads = [as_bytes(RawImage(header=Header(seq=i, stamp_ns=stamps[i], frame_id="kinect"), width=WIDTH,
+                                  height=HEIGHT, encoding="16UC1", step=2 * WIDTH,
+                                  data=kinect_depth(surface, rng).tobytes())) for i in range(count)]
+    name = "depth_frames_json" if encoding == JSON else "depth_frames"
+    return Workload(name, topics.KINECT_DEPTH, RawImage, payloads, stamps, encoding)
 
 
 def recorder_command(*args: str | Path) -> list[str]:
@@ -129,8 +134,8 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
             publisher = EventPublisher(session)
             wait_until_connected(session)
             start = time.perf_counter()
-            for payload in workload.payloads:
-                publisher.publish_bytes(workload.topic, payload, workload.schema)
+            for seq, payload in enumerate(workload.payloads):
+                publisher.publish_bytes(workload.topic, payload, workload.schema, workload.encoding, seq)
             flow.wait(len(workload.payloads), timeout_s=STOP_TIMEOUT_S)
             taken = time.perf_counter()
             recorder.send_signal(signal.SIGTERM)
@@ -171,8 +176,8 @@ def write_with_mcap(workload: Workload, output: Path) -> dict[str, Any]:
         writer = Writer(f, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD, index_types=IndexType.ALL,
                         use_chunking=True, use_statistics=True, use_summary_offsets=True, enable_crcs=True)
         writer.start()
-        schema = writer.register_schema(workload.schema, "jsonschema", _schema_bytes(workload.event_type))
-        channel = writer.register_channel(workload.topic, "json", schema)
+        schema = writer.register_schema(workload.schema, *schema_record(workload.event_type, workload.encoding))
+        channel = writer.register_channel(workload.topic, workload.encoding, schema)
         for seq, (payload, stamp) in enumerate(zip(workload.payloads, workload.stamps)):
             writer.add_message(channel, stamp, payload, stamp, seq)
         writer.finish()
@@ -197,9 +202,20 @@ def compare(workload: Workload, workdir: Path, repeat: int = 1) -> dict[str, Any
             "meets_goal": ratio >= GOALS[workload.name]}
 
 
+def protobuf_vs_json(protobuf: dict[str, Any], json: dict[str, Any]) -> dict[str, float]:
+    """Depth frames as protobuf over the same frames as JSON: recorder throughput, payload and file bytes."""
+    return {"recorder_messages_per_s_ratio": round(protobuf["recorder"]["messages_per_s"] /
+                                                   json["recorder"]["messages_per_s"], 3),
+            "mcap_writer_messages_per_s_ratio": round(protobuf["mcap_writer"]["messages_per_s"] /
+                                                      json["mcap_writer"]["messages_per_s"], 3),
+            "payload_bytes_ratio": round(protobuf["payload_bytes"] / json["payload_bytes"], 3),
+            "file_bytes_ratio": round(protobuf["recorder"]["file_bytes"] / json["recorder"]["file_bytes"], 3)}
+
+
 def run(small: int, frames: int, seed: int = 0, repeat: int = 1) -> dict[str, Any]:
-    """Both workloads; the results ``eventlog bench record`` prints."""
-    workloads = [small_events(small, seed), depth_frames(frames, seed)]
+    """The three workloads; the results ``eventlog bench record`` prints."""
+    workloads = [small_events(small, seed), depth_frames(frames, seed), depth_frames(frames, seed, JSON)]
     with tempfile.TemporaryDirectory(prefix="eventlog-bench-") as tmp:
-        return {"seed": seed, "repeat": repeat,
-                "results": {w.name: compare(w, Path(tmp), repeat) for w in workloads}}
+        results = {w.name: compare(w, Path(tmp), repeat) for w in workloads}
+    return {"seed": seed, "repeat": repeat, "results": results,
+            "protobuf_vs_json": protobuf_vs_json(results["depth_frames"], results["depth_frames_json"])}

@@ -2,7 +2,9 @@
 
 For a teach and a laser recording (recorded here from their seeds): events per second and how
 many times faster than real (simulated) time the whole consumer graph runs, and how fast the
-typed reader goes compared with iterating the same file with ``mcap`` alone.
+typed reader goes compared with iterating the same file with ``mcap`` alone. Each is measured
+again on a copy of the recording all in JSON (``<scenario>_json``): ``protobuf_vs_json`` gives
+the file size, replay and read speed of Foxglove's types in protobuf against the JSON they replace.
 """
 
 from __future__ import annotations
@@ -14,11 +16,14 @@ from typing import Any
 
 from mcap.reader import make_reader
 
+from eventlog.files.codec import JSON
 from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from eventlog.runtime.consumer_specs import specs_for
 from eventlog.runtime.recording import record_session
 from eventlog.runtime.replay import replay_file
 from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
+from schemas import Event
 
 SCENARIOS = {
     "teach": ScenarioArgs("teach", seed=1, trials=10),
@@ -75,12 +80,32 @@ def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
     }
 
 
+def as_json(recording: Path, output: Path) -> None:
+    """The same log with every event in JSON, Foxglove's types as they were written before they were protobuf."""
+    with LogReader(recording) as reader, LogWriter(output) as writer:
+        for record in reader.contents.metadata:
+            writer.metadata(record.name, record.metadata)
+        for m in reader.messages():
+            if isinstance(m.event, Event):
+                writer.write(m.topic, m.event, publish_time=m.publish_time, message_encoding=JSON)
+
+
+def protobuf_vs_json(protobuf: dict[str, Any], json: dict[str, Any]) -> dict[str, float]:
+    """A recording with Foxglove's types in protobuf over the same recording all in JSON."""
+    return {"file_bytes_ratio": round(protobuf["file_bytes"] / json["file_bytes"], 3),
+            "replay_speed_ratio": round(json["replay_s"] / protobuf["replay_s"], 3),
+            "typed_read_speed_ratio": round(json["typed_read_s"] / protobuf["typed_read_s"], 3)}
+
+
 def run(runs: int = 3) -> dict[str, Any]:
-    """Record each scenario once, then time its replay and reading."""
+    """Record each scenario once, copy it all in JSON, then time replay and reading of both."""
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, args in SCENARIOS.items():
-            recording = Path(tmp) / f"{name}.mcap"
+            recording, json_copy = Path(tmp) / f"{name}.mcap", Path(tmp) / f"{name}-json.mcap"
             record_session(scenario_events(args), recording, scenario=name, seed=args.seed, extra=args.metadata())
+            as_json(recording, json_copy)
             results[name] = bench_file(recording, Path(tmp), runs)
+            results[f"{name}_json"] = bench_file(json_copy, Path(tmp), runs)
+            results[name]["protobuf_vs_json"] = protobuf_vs_json(results[name], results[f"{name}_json"])
     return {"goals": {"x_real_time": ">= 50", "typed_vs_bare_ratio": ">= 0.5"}, "scenarios": results}

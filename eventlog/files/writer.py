@@ -17,7 +17,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 from eventlog import __version__
 from eventlog.errors import EventlogError
 from eventlog.files import protobuf
-from eventlog.files.codec import JSON, PROTOBUF, encode, event_type
+from eventlog.files.codec import JSON, PROTOBUF, encode, encode_json, event_type
 from eventlog.files.codec import message_encoding as message_encoding_of
 from eventlog.files.size import SizeBudget, SizeLimitReached
 from schemas import Event, json_schema
@@ -102,10 +102,14 @@ class LogWriter:
         known = self._channels.get(topic)
         return None if known is None else known[2]
 
-    def write(self, topic: str, event: Event, *, publish_time: int | None = None) -> None:
-        """Write one event; its header stamp is the log time, its seq the MCAP sequence."""
+    def write(self, topic: str, event: Event, *, publish_time: int | None = None,
+              message_encoding: str | None = None) -> None:
+        """Write one event (in its schema's encoding unless told: JSON for a Foxglove type written as before);
+        its header stamp is the log time, its seq the MCAP sequence."""
         header = event.header
-        self.write_bytes(self.channel(topic, type(event).__schema__), encode(event), header.stamp_ns,
+        channel = self.channel(topic, type(event).__schema__, message_encoding=message_encoding)
+        data = encode_json(event) if self.encoding(topic) == JSON else encode(event)
+        self.write_bytes(channel, data, header.stamp_ns,
                          header.stamp_ns if publish_time is None else publish_time, header.seq)
 
     def write_bytes(self, channel_id: int, data: bytes, log_time: int, publish_time: int, sequence: int) -> None:
