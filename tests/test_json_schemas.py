@@ -15,7 +15,7 @@ import msgspec.inspect as mi
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from eventlog.files.codec import decode, encode
+from eventlog.files.codec import decode, encode_json
 from eventlog.files.reader import LogReader
 from schemas import SCHEMAS, Event, json_schema
 from tests.test_schemas import strategy
@@ -147,7 +147,7 @@ def test_every_event_encoded_matches_its_schema(name: str) -> None:
     @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
     @given(strategy(mi.type_info(SCHEMAS[name])))
     def matches(event: Event) -> None:
-        validator.validate(msgspec.json.decode(encode(event)))
+        validator.validate(msgspec.json.decode(encode_json(event)))
 
     matches()
 
@@ -163,5 +163,6 @@ def test_the_golden_events_match_their_schemas(recording: str) -> None:
             seen[message.topic] = seen.get(message.topic, 0) + 1
             if message.schema not in validators:
                 validators[message.schema] = _validator(SCHEMAS[message.schema])
-            validators[message.schema].validate(msgspec.json.decode(encode(decode(message.schema, message.data))))
+            event = decode(message.schema, message.data, message.encoding, message.sequence)
+            validators[message.schema].validate(msgspec.json.decode(encode_json(event)))
     assert seen and all(n > 0 for n in seen.values())
