@@ -78,6 +78,7 @@ class Log:
             raise EventlogError(f"{source}: no topic {', '.join(unknown)} (topics: {', '.join(self.topics)})")
 
     def close(self) -> None:
+        """Close the file (``with eventlog.open(...) as log:`` does it at the end)."""
         self._reader.close()
 
     def __enter__(self) -> Log:
@@ -105,6 +106,7 @@ class Log:
 
     @property
     def summary(self) -> Summary:
+        """Messages, log-time span, topic count, and whether the file is indexed and whole."""
         contents = self._reader.contents
         s = contents.statistics
         return Summary(messages=s.message_count if s else 0, start_ns=s.message_start_time if s else 0,

@@ -14,8 +14,10 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable, Iterable, MutableMapping
 from dataclasses import dataclass
-from importlib.metadata import EntryPoint, entry_points
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from importlib.metadata import EntryPoint
 
 SCHEMAS_GROUP = "eventlog.schemas"
 CONSUMERS_GROUP = "eventlog.consumers"
@@ -103,6 +105,8 @@ def _load(group: str, registry: MutableMapping[str, Any], origin: dict[str, Plug
 
 
 def _entry_points(group: str) -> list[EntryPoint]:
+    from importlib.metadata import entry_points  # ~0.1 s to import: only when a log is read or written
+
     return sorted(entry_points(group=group), key=lambda ep: (ep.dist.name if ep.dist else "", ep.name))
 
 

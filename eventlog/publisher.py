@@ -34,6 +34,7 @@ class Publisher:
 
     @property
     def session(self) -> zenoh.Session:
+        """The zenoh session it publishes on."""
         return self._session
 
     def header(self, stamp_ns: int, frame_id: str = "") -> Header:
@@ -57,6 +58,7 @@ class Publisher:
         return self._publisher.publish(self.topic, event)
 
     def close(self) -> None:
+        """Undeclare the publisher and close the session it opened (not one it was given)."""
         self._publisher.close()
         if self._own:
             self._session.close()

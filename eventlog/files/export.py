@@ -44,10 +44,19 @@ def flatten(value: Any, prefix: str = "", out: dict[str, Any] | None = None) -> 
     return out
 
 
+def plain(value: Any) -> Any:
+    """Structs as dicts of every field (those at their default too, so every row has the same columns)."""
+    if isinstance(value, msgspec.Struct):
+        return {name: plain(getattr(value, name)) for name in value.__struct_fields__}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    return value
+
+
 def row_of(message: LogMessage, images: str = "none", image_dir: Path | None = None) -> dict[str, Any]:
     """One table row: ``log_time`` and the message's flattened fields, bytes fields as ``images`` says."""
     event = message.event
-    content = msgspec.to_builtins(event, builtin_types=(bytes,)) if isinstance(event, msgspec.Struct) else event
+    content = plain(event)
     if not isinstance(content, dict):
         content = {"value": content if content is not None else message.data}
     row = {"log_time": message.log_time}
