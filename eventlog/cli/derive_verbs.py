@@ -1,4 +1,4 @@
-"""Verbs that derive from logs: replay, run live, diff, view."""
+"""Verbs that derive from logs or the bus: replay, run live, diff, view, bridge."""
 
 from __future__ import annotations
 
@@ -259,6 +259,30 @@ def view(
                           serve=(serve_host, serve_port) if serve else None, force=force)
     finally:
         session.close()
+
+
+@app.command()
+def bridge(
+    connect: Connect = None,
+    host: Annotated[str, typer.Option("--host", help="Address the WebSocket server listens on (loopback unless "
+                                         "told).")] = "127.0.0.1",
+    port: Annotated[int, typer.Option("--port", help="WebSocket port Foxglove connects to.")] = 8765,
+    topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics (names or shell "
+                                                        "patterns, repeatable).")] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
+) -> None:
+    """Republish the live topics to Foxglove: a WebSocket server at ws://HOST:PORT with every topic's schema."""
+    from eventlog.view.bridge import Bridge
+
+    port_number("--port", port)
+    stop = stop_after(duration)
+    session = open_peer([], connect, listens=False, must_connect=True)
+    try:
+        server = Bridge(session, host, port, topics or None)
+        stats = server.serve(stop, lambda: err.print(f"Foxglove bridge on ws://{host}:{server.port} (Ctrl-C to stop)"))
+    finally:
+        session.close()
+    out.print(f"republished {sum(stats.messages.values())} messages on {len(stats.messages)} topics")
 
 
 def print_diff(report: dict) -> None:
