@@ -6,6 +6,7 @@ under a new name; Foxglove and recent Lichtblick offer both), so the client offe
 
 from __future__ import annotations
 
+import base64
 import json
 import socket
 import struct
@@ -19,11 +20,11 @@ import zenoh
 from websockets.sync.client import ClientConnection, connect
 
 from eventlog.bus.session import EventPublisher, free_endpoint
-from eventlog.files.codec import encode
-from eventlog.files.writer import _schema_bytes
+from eventlog.files.codec import decode, encode
+from eventlog.files.writer import schema_record
 from eventlog.runtime.recording import wait_until_connected
 from eventlog.view.bridge import Bridge, BridgeStats
-from schemas import LaserSample, LeapFrame, Vector3, topics
+from schemas import FrameTransform, LaserSample, LeapFrame, Quaternion, Vector3, topics
 from tests.conftest import CliResult
 from tests.view_logs import header
 
@@ -91,7 +92,7 @@ def test_a_foxglove_client_receives_channels_and_messages(bridge: tuple[Bridge, 
         channel = advertised(ws, topics.LASER_SAMPLE)
         assert (channel["encoding"], channel["schemaName"], channel["schemaEncoding"]) == (
             "json", "eventlog.LaserSample", "jsonschema")
-        assert channel["schema"].encode() == _schema_bytes(LaserSample)  # the schema a recorded file holds
+        assert channel["schema"].encode() == schema_record(LaserSample)[1]  # the schema a recorded file holds
         subscribe(ws, server, channel["id"], topics.LASER_SAMPLE)
         sent = [sample(seq) for seq in range(1, 6)]
         for event in sent:
@@ -105,6 +106,27 @@ def test_a_foxglove_client_receives_channels_and_messages(bridge: tuple[Bridge, 
     expected = [(7, e.header.stamp_ns, encode(e)) for e in [sample(0), *sent]]
     assert received in (expected, expected[1:])  # the first sample too when the subscription came before it
     assert server.stats.messages == {topics.LASER_SAMPLE: 6}
+
+
+def test_foxglove_types_are_advertised_as_protobuf(bridge: tuple[Bridge, EventPublisher]) -> None:
+    """A FrameTransform travels as protobuf: its channel carries Foxglove's FileDescriptorSet (base64, as the
+    protocol sends binary schemas) and its messages decode with it."""
+    server, publisher = bridge
+    pose = FrameTransform(header=header(0, 5_000_000), parent_frame_id="world", child_frame_id="kinect",
+                          translation=Vector3(0.0, 0.0, 1.5), rotation=Quaternion(1.0, 0.0, 0.0, 0.0))
+    with connect(f"ws://127.0.0.1:{server.port}", subprotocols=SUBPROTOCOLS) as ws:
+        receive_json(ws, "serverInfo")
+        publisher.publish(topics.KINECT_POSE, pose)
+        channel = advertised(ws, topics.KINECT_POSE)
+        assert (channel["encoding"], channel["schemaName"], channel["schemaEncoding"]) == (
+            "protobuf", "foxglove.FrameTransform", "protobuf")
+        assert base64.b64decode(channel["schema"]) == schema_record(FrameTransform)[1]
+        subscribe(ws, server, channel["id"], topics.KINECT_POSE)
+        publisher.publish(topics.KINECT_POSE, pose)
+        while not isinstance(frame := ws.recv(timeout=10), bytes):
+            pass
+    assert struct.unpack_from("<IQ", frame, 1) == (7, pose.header.stamp_ns)
+    assert decode(FrameTransform.__schema__, frame[13:], "protobuf", 0) == pose
 
 
 def test_topics_outside_the_selection_are_not_advertised(bus: tuple[zenoh.Session, zenoh.Session]) -> None:

@@ -14,15 +14,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import foxglove
-import foxglove.messages
 import msgspec
 import zenoh
 
 from eventlog.bus.session import KEY_ROOT, schema_of
 from eventlog.errors import EventlogError
-from eventlog.files.writer import _schema_bytes
+from eventlog.files.codec import JSON, decodable, decode, event_type
+from eventlog.files.writer import schema_record
 from eventlog.view.drawing import selected
-from schemas import Header, lookup
+from schemas import Event, Header
 
 SERVER_NAME = "eventlog"
 
@@ -41,27 +41,30 @@ class BridgeStats:
     messages: dict[str, int] = field(default_factory=dict)
 
 
-def channel_schema(encoding: str, schema: str) -> tuple[str, foxglove.Schema | None]:
-    """The (message encoding, schema) a topic is advertised with; None for a schema nothing here knows."""
-    if encoding == "json":
-        event_type = lookup(schema)
-        if event_type is None:
-            return "json", None
-        return "json", foxglove.Schema(name=schema, encoding="jsonschema", data=_schema_bytes(event_type))
-    if "protobuf" in encoding:
-        message = getattr(foxglove.messages, schema.removeprefix("foxglove."), None) \
-            if schema.startswith("foxglove.") else None
-        return "protobuf", message.get_schema() if hasattr(message, "get_schema") else None
-    return encoding, None
+def channel_schema(encoding: str, schema: str) -> foxglove.Schema | None:
+    """The schema a topic is advertised with: the one a log of its events holds (our JSON Schema, or Foxglove's
+    FileDescriptorSet for protobuf); None for a schema or encoding nothing here knows."""
+    known = event_type(schema)
+    if known is None or not decodable(schema, encoding):
+        return None
+    try:
+        schema_encoding, data = schema_record(known, encoding)
+    except EventlogError:  # a JSON-only type sent as protobuf
+        return None
+    return foxglove.Schema(name=schema, encoding=schema_encoding, data=data)
 
 
-def log_time(encoding: str, payload: bytes) -> int:
-    """The header stamp of a JSON event, else now (UTC ns)."""
-    if encoding == "json":
-        try:
+def log_time(encoding: str, schema: str, payload: bytes) -> int:
+    """The header stamp of an event (UTC ns), else the time it was received."""
+    try:
+        if encoding == JSON:
             return _stamp.decode(payload).header.stamp_ns
-        except (msgspec.DecodeError, OverflowError):
-            pass
+        if decodable(schema, encoding):
+            event = decode(schema, payload, encoding)
+            if isinstance(event, Event):
+                return event.header.stamp_ns
+    except (ValueError, OverflowError):
+        pass
     return time.time_ns()
 
 
@@ -101,10 +104,9 @@ class Bridge:
             self.stats.messages[topic] = self.stats.messages.get(topic, 0) + 1
             channel = self._channels.get(topic)
             if channel is None:
-                message_encoding, advertised = channel_schema(encoding, schema)
                 channel = self._channels[topic] = foxglove.Channel(
-                    topic, schema=advertised, message_encoding=message_encoding, context=self._context)
-        channel.log(payload, log_time=log_time(encoding, payload))
+                    topic, schema=channel_schema(encoding, schema), message_encoding=encoding, context=self._context)
+        channel.log(payload, log_time=log_time(encoding, schema, payload))
 
     def serve(self, stop: threading.Event, on_ready: Callable[[], None] | None = None) -> BridgeStats:
         """Republish until ``stop``, then close the subscription, the channels and the server."""
