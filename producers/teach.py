@@ -84,11 +84,9 @@ def _trial(
     p = proposal.position
     if not np.all(np.isfinite([p.x, p.y, p.z, proposal.theta])):
         raise ValueError(f"the proposal for trial {trial} is not a finite grasp: position {p}, theta {proposal.theta}")
-    truth = next(e for t, e in sensing if isinstance(e, ShirtTruth))
     take_over = sensing[-1][1].header.stamp_ns / 1e9 + ROBOT_MOVE
-    good = truth.grasp_position
     correction = plan_correction(seeded_rng(seed, trial, _USER), user, take_over, np.array([p.x, p.y, p.z]),
-                                 proposal.theta, np.array([good.x, good.y, good.z]), truth.grasp_theta)
+                                 proposal.theta, params, surface)
     return (yield from _hand(stamper, correction, seeded_rng(seed, trial, _NOISE, 1)))
 
 

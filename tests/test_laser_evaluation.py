@@ -8,6 +8,7 @@ import pytest
 
 from consumers.laser import LaserEvaluationConsumer
 from consumers.laser.evaluation import NO_RESULT, PAPER_SUBJECTS_RATE, failure_kind
+from eventlog.experiments import laser_spread
 from eventlog.experiments.laser import paper_objects_rate, plot_table, table_rows
 from schemas import Header, TrialStart, topics
 from schemas.laser import LaserGraspResult
@@ -62,3 +63,16 @@ def test_the_table_beside_the_paper(evaluations, tmp_path: Path) -> None:
     assert paper_objects_rate(evaluations["subjects"]) == pytest.approx(2 / 3)
     plot_table(rows, tmp_path / "table.png", seed=0, users=3)
     assert (tmp_path / "table.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_spread_over_seeds_pools_objects_with_wilson_intervals(evaluations) -> None:
+    summary = laser_spread.spread([evaluations, evaluations])
+    g, controller = summary["objects"]["G"], summary["objects"]["L"]
+    assert (g["developer"]["k"], g["developer"]["n"]) == (2, 2)
+    assert (controller["developer"]["k"], controller["developer"]["n"]) == (0, 2)
+    assert (g["users"]["k"], g["users"]["n"]) == (4, 6) and g["users_failures"] == {"slipped": 2}
+    assert g["users"]["low"] < 4 / 6 < g["users"]["high"]
+    assert (g["paper_users"]["k"], g["paper_users"]["n"]) == (8, 8) and controller["paper_users"] is None
+    assert (summary["subjects"]["k"], summary["subjects"]["n"]) == (6, 12)
+    assert (summary["paper_subjects"]["k"], summary["paper_subjects"]["n"]) == (37, 48)
+    assert laser_spread.rate_text(g["users"]).startswith("4/6 67% [")

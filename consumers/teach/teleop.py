@@ -2,7 +2,13 @@
 a finger tap closes it, and that gripper pose is the user's grasp label X = (u, v, z, theta).
 
 Per trial, each Leap frame's palm position (mm) and palm direction go through a causal first-order
-Butterworth low-pass (cut-off 0.5, paper Sec. 2.1; state carried frame to frame). With R the
+Butterworth low-pass (paper Sec. 2.1; state carried frame to frame). The paper's "cut-off frequency
+omega = 0.5" has no unit; its purpose, removing the hand's 8-12 Hz tremor without a delay the user
+notices, fixes the reading used here: ``cutoff_hz`` 4 Hz at the Leap's nominal 110 Hz, above the
+0-2 Hz of a deliberate reach and below the tremor band (a 10 Hz tremor keeps about 40% of its
+amplitude, the delay is about 40 ms). Read as normalised to Nyquist (``cutoff`` = 0.5, 27.5 Hz at
+110 Hz) the filter is nearly a two-sample average and keeps over 90% of the tremor; that reading
+stays available as the ``cutoff`` parameter. With R the
 Leap -> world rotation of the Leap pose (world displacement m = R l / 1000), the gripper target is
     position = proposal + 0.5 R (palm - palm at the trial's first frame) / 1000
     theta    = proposal theta + (yaw - yaw at the first frame),  yaw = atan2 of R direction in xy.
@@ -37,8 +43,28 @@ class TeleopParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 
     order: Annotated[int, msgspec.Meta(ge=1, le=8)] = 1
     """Butterworth order, 1 to 8 (paper Sec. 2.1: first order)."""
-    cutoff: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] = 0.5
-    """Butterworth cut-off, normalised to Nyquist, between 0 and 1 (paper Sec. 2.1: 0.5)."""
+    cutoff_hz: Annotated[float, msgspec.Meta(gt=0.0, le=1000.0)] = 4.0
+    """Butterworth cut-off, Hz, below the Nyquist frequency of ``rate_hz``: 4 Hz passes a reach and
+    removes most of the 8-12 Hz tremor (the paper's purpose for its filter, Sec. 2.1)."""
+    rate_hz: Annotated[float, msgspec.Meta(gt=0.0, le=10000.0)] = 110.0
+    """The hand frames' nominal rate the filter is designed for, Hz (the Leap's ~100-120 Hz)."""
+    cutoff: Annotated[float, msgspec.Meta(gt=0.0, lt=1.0)] | None = None
+    """The alternative reading: the cut-off normalised to Nyquist, between 0 and 1 (the paper's omega =
+    0.5 taken literally); when set it replaces ``cutoff_hz`` and ``rate_hz``."""
+
+    def normalised_cutoff(self) -> float:
+        """The cut-off as a share of the Nyquist frequency, as ``scipy.signal.butter`` takes it."""
+        if self.cutoff is not None:
+            return self.cutoff
+        nyquist = 0.5 * self.rate_hz
+        if self.cutoff_hz >= nyquist:
+            raise ValueError(f"cutoff_hz {self.cutoff_hz:g} must be below the Nyquist frequency {nyquist:g} Hz "
+                             f"of rate_hz {self.rate_hz:g}")
+        return self.cutoff_hz / nyquist
+
+    def lowpass(self) -> CausalLowPass:
+        """A fresh filter of this design."""
+        return CausalLowPass(self.order, self.normalised_cutoff())
     scale: Annotated[float, msgspec.Meta(ge=0.0, le=10.0)] = 0.5
     """Hand motion is scaled down by 2 before it reaches the robot (paper Sec. 2.1); 0 to 10."""
 
@@ -47,7 +73,7 @@ class Teleoperation(TeachConsumer):
     """Drives the teach arm from the Leap hand, trial by trial, and records the user's grasp."""
 
     name = "teach.teleop"
-    version = "1"
+    version = "2"
     Params = TeleopParams
     inputs = (topics.TRIAL, topics.LEAP_POSE, topics.LEAP_HAND, topics.LEAP_GESTURE, BASELINE_GRASP, *CAMERA_TOPICS)
     outputs = {TEACH_COMMAND: RobotCommand, USER_GRASP: GraspPoint}
@@ -57,8 +83,8 @@ class Teleoperation(TeachConsumer):
         self.camera = CameraState()
         self.leap: Rigid | None = None
         try:
-            self.position_filter = CausalLowPass(self.params.order, self.params.cutoff)
-            self.direction_filter = CausalLowPass(self.params.order, self.params.cutoff)
+            self.position_filter = self.params.lowpass()
+            self.direction_filter = self.params.lowpass()
         except ValueError as e:
             raise ValueError(f"consumer {self.name}: bad parameter: {e}") from None
         self._reset()

@@ -19,34 +19,45 @@ app.add_typer(experiment_app, name="experiment")
 @experiment_app.command("teach")
 def experiment_teach(
     trials: Annotated[int, typer.Option(help="Trials (the paper has 50).")] = 50,
-    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    seed: Annotated[int, typer.Option(help="Scenario seed (the first one with --seeds).")] = 0,
+    seeds: Annotated[int, typer.Option(help="Run the seeds seed .. seed + N - 1 and report the spread over them.")] = 1,
     buttons: Annotated[int, typer.Option(help="Shirt buttons closed, 1 or 2.")] = 2,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
-    """Teaching grasps: record, replay, and print baseline vs VAR beside the paper's tables."""
-    from eventlog.experiments.run import output_directory
-    from eventlog.experiments.teach import run as run_teach
+    """Teaching grasps: record, replay, and print baseline vs VAR beside the paper's tables, with intervals."""
+    from eventlog.experiments.run import check_seeds, output_directory
+    from eventlog.experiments.teach import run_seeds
 
-    directory = output_directory(output, f"teach-experiment-seed{seed}-b{buttons}", force=force)
-    run_teach(trials, seed, buttons, directory)
-    out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png")
+    check_seeds(seeds)
+    directory = output_directory(output, _default_directory("teach", seed, seeds, f"b{buttons}"), force=force)
+    run_seeds(trials, seed, seeds, buttons, directory)
+    out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png"
+              + (" per seed-S/ directory" if seeds > 1 else "") + ", teach-seeds.json")
 
 
 @experiment_app.command("laser")
 def experiment_laser(
-    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    seed: Annotated[int, typer.Option(help="Scenario seed (the first one with --seeds).")] = 0,
+    seeds: Annotated[int, typer.Option(help="Run the seeds seed .. seed + N - 1 and report the spread over them.")] = 1,
     users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
-    """Laser one-drag: record, replay, and print per-object grasp success beside the paper's."""
-    from eventlog.experiments.laser import run as run_laser
-    from eventlog.experiments.run import output_directory
+    """Laser one-drag: record, replay, and print per-object grasp success beside the paper's, with intervals."""
+    from eventlog.experiments.laser import run_seeds
+    from eventlog.experiments.run import check_seeds, output_directory
 
-    directory = output_directory(output, f"laser-experiment-seed{seed}-u{users}", force=force)
-    run_laser(seed, users, directory)
-    out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png")
+    check_seeds(seeds)
+    directory = output_directory(output, _default_directory("laser", seed, seeds, f"u{users}"), force=force)
+    run_seeds(seed, seeds, users, directory)
+    out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png"
+              + (" per seed-S/ directory" if seeds > 1 else "") + ", laser-seeds.json")
+
+
+def _default_directory(name: str, seed: int, seeds: int, tail: str) -> str:
+    """``NAME-experiment-seedS-TAIL``, with ``-nN`` for several seeds."""
+    return f"{name}-experiment-seed{seed}" + (f"-n{seeds}" if seeds > 1 else "") + f"-{tail}"
 
 
 @app.command()

@@ -4,7 +4,9 @@ Records a laser session over zenoh (every object dragged by the ideal user, then
 simulated users), replays it through the consumers, and prints per object the developer's result
 (Shintani et al. 2021, Sec. 4.2: 11 of 12, L failed) and the simulated users' success rate beside
 the test subjects' (Sec. 4.3.2: 78.1% over C, A, F, G, K, J), with the kinds of failure. The same
-numbers go to ``laser-experiment.json`` and the table to ``laser-experiment.png``.
+numbers go to ``laser-experiment.json`` and the table to ``laser-experiment.png``. ``run_seeds``
+runs it for several scenario seeds and prints the per-object rates pooled over them with their
+intervals (``eventlog.experiments.laser_spread``).
 """
 
 from __future__ import annotations
@@ -22,10 +24,11 @@ import msgspec  # noqa: E402
 from rich.table import Table  # noqa: E402
 
 from consumers.laser.evaluation import PAPER_DEVELOPER, PAPER_SUBJECTS, PAPER_SUBJECTS_RATE  # noqa: E402
-from eventlog.cli.console import out  # noqa: E402  # noqa: E402
-from eventlog.errors import EventlogError  # noqa: E402  # noqa: E402
-from eventlog.experiments.run import record_and_replay  # noqa: E402  # noqa: E402
-from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402  # noqa: E402
+from eventlog.cli.console import out  # noqa: E402
+from eventlog.errors import EventlogError  # noqa: E402
+from eventlog.experiments import laser_spread  # noqa: E402
+from eventlog.experiments.run import record_and_replay, seed_directories  # noqa: E402
+from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402
 from producers.scenes.objects import OBJECTS  # noqa: E402
 from schemas import topics  # noqa: E402
 from schemas.laser import LaserEvaluation, ObjectSuccess  # noqa: E402
@@ -55,6 +58,20 @@ def run(seed: int, users: int, directory: Path) -> dict[str, Any]:
         "wall_s": run_.report.wall_s,
     }
     (directory / "laser-experiment.json").write_text(json.dumps(report, indent=2))
+    return report
+
+
+def run_seeds(seed: int, seeds: int, users: int, directory: Path) -> dict[str, Any]:
+    """``run`` for scenario seeds ``seed`` .. ``seed + seeds - 1`` (each in its own subdirectory when there
+    are several), then the pooled per-object rates with intervals, into ``laser-seeds.json``."""
+    pairs = seed_directories(seed, seeds, directory)
+    reports = [run(s, users, d) for s, d in pairs]
+    runs = [{k: msgspec.convert(v, LaserEvaluation) for k, v in r["evaluations"].items()} for r in reports]
+    summary = laser_spread.spread(runs)
+    laser_spread.print_spread(summary, [s for s, _ in pairs])
+    report = {"seeds": [s for s, _ in pairs], "users": users, "spread": summary,
+              "runs": [r["recording"] for r in reports]}
+    (directory / "laser-seeds.json").write_text(json.dumps(report, indent=2))
     return report
 
 

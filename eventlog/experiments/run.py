@@ -45,6 +45,28 @@ def output_directory(path: Path | None, default: str, *, force: bool = False) ->
     return directory
 
 
+MAX_SEEDS = 100
+"""Most scenario seeds one experiment command runs."""
+
+
+def check_seeds(seeds: int) -> None:
+    """A seed count an experiment command runs, or a one-line error."""
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise EventlogError(f"--seeds must be between 1 and {MAX_SEEDS}, not {seeds}")
+
+
+def seed_directories(seed: int, seeds: int, directory: Path) -> list[tuple[int, Path]]:
+    """The scenario seeds ``seed`` .. ``seed + seeds - 1`` and where each run goes: ``directory`` itself
+    for one seed, ``directory/seed-S`` (created) for several."""
+    check_seeds(seeds)
+    if seeds == 1:
+        return [(seed, directory)]
+    pairs = [(seed + k, directory / f"seed-{seed + k}") for k in range(seeds)]
+    for _, d in pairs:
+        d.mkdir(exist_ok=True)
+    return pairs
+
+
 def record_and_replay(args: ScenarioArgs, directory: Path, name: str,
                       settings: dict[str, dict[str, object]] | None = None) -> ExperimentRun:
     """Record ``args`` into ``directory/name.mcap`` over zenoh, then replay it into ``name.results.mcap``."""

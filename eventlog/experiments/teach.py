@@ -4,6 +4,8 @@ Records a teach session over zenoh, replays it through the consumers, and prints
 Tables 1-4 condensed (mean 3D error, z and theta errors, predictions not found, good-result
 shares) for the baseline and the VAR model, with repeated random splits beyond the paper. The
 same numbers go to ``teach-experiment.json``, and per-trial errors to ``teach-errors.png``.
+``run_seeds`` runs it for several scenario seeds and prints the spread over them beside the paper's
+(``eventlog.experiments.teach_spread``).
 """
 
 from __future__ import annotations
@@ -19,17 +21,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import msgspec  # noqa: E402
 from rich.table import Table  # noqa: E402
 
-from eventlog.cli.console import out  # noqa: E402  # noqa: E402
-from eventlog.errors import EventlogError  # noqa: E402  # noqa: E402
-from eventlog.experiments.run import ExperimentRun, record_and_replay  # noqa: E402  # noqa: E402
-from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402  # noqa: E402
+from eventlog.cli.console import out  # noqa: E402
+from eventlog.errors import EventlogError  # noqa: E402
+from eventlog.experiments.run import ExperimentRun, record_and_replay, seed_directories  # noqa: E402
+from eventlog.experiments.teach_spread import PAPER, print_spread, spread  # noqa: E402
+from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402
 from schemas.teach import TEACH_EVALUATION, TeachEvaluation  # noqa: E402
 
-PAPER = {
-    # Teaching grasping points with natural movements, Tables 1-4 and Sec. 4.
-    2: {"baseline_cm": 7.44, "var_cm": 2.28, "var_z_mm": 3.44, "var_theta_rad": 0.159, "var_not_found": 0},
-    1: {"baseline_cm": 8.42, "var_cm": 4.53, "var_z_mm": 6.86, "var_theta_rad": 0.169, "var_not_found": 1},
-}
 PAPER_GOOD_SHARE = 0.65
 """Share of the 20 test results (both cases) on the shirt near the collar's upper centre."""
 
@@ -48,6 +46,20 @@ def run(trials: int, seed: int, buttons: int, directory: Path, frames_per_trial:
               "evaluation": msgspec.to_builtins(evaluation),
               "var_beats_half_baseline": _beats_half(summaries)}
     (directory / "teach-experiment.json").write_text(json.dumps(report, indent=2))
+    return report
+
+
+def run_seeds(trials: int, seed: int, seeds: int, buttons: int, directory: Path,
+              frames_per_trial: int = 3) -> dict[str, Any]:
+    """``run`` for scenario seeds ``seed`` .. ``seed + seeds - 1`` (each in its own subdirectory when there
+    are several), then the spread over them beside the paper's, into ``teach-seeds.json``."""
+    reports = [run(trials, s, buttons, d, frames_per_trial) for s, d in seed_directories(seed, seeds, directory)]
+    evaluations = [msgspec.convert(r["evaluation"], TeachEvaluation) for r in reports]
+    summary = spread(evaluations, buttons)
+    print_spread(summary, [s for s, _ in seed_directories(seed, seeds, directory)], buttons)
+    report = {"seeds": [r["scenario"]["seed"] for r in reports], "buttons": buttons, "spread": summary,
+              "runs": [r["recording"] for r in reports]}
+    (directory / "teach-seeds.json").write_text(json.dumps(report, indent=2))
     return report
 
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from consumers.teach.lowpass import CausalLowPass
 from consumers.teach.teleop import TeleopParams
 from eventlog.files.reader import LogMessage
 from eventlog.view.frames import LEAP
@@ -38,8 +37,7 @@ class LeapState:
     def __init__(self) -> None:
         self.raw = Trajectory(RAW_TRAJECTORY, RAW_COLOR)
         self.filtered = Trajectory(FILTERED_TRAJECTORY, FILTERED_COLOR)
-        params = TeleopParams()
-        self.lowpass = CausalLowPass(params.order, params.cutoff)
+        self.lowpass = TeleopParams().lowpass()
         self.lowpass_trial: int | None = None
         self.named = False
 
