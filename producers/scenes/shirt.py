@@ -167,8 +167,9 @@ def sample_collar(rng: np.random.Generator, buttons: int) -> Collar:
     return Collar(
         neck=(size * NECK_AXES[0], size * NECK_AXES[1]), width=(leaf * COLLAR_WIDTH[0], leaf * COLLAR_WIDTH[1]),
         height=(stand * COLLAR_HEIGHT[0], max(stand * COLLAR_HEIGHT[1], COLLAR_LEAF_HEIGHT)),
-        tips=(float(tips[0]), float(tips[1])), pressed=(float(pressed[0]), float(pressed[1])), turn=float(rng.normal(0.0, lie.turn)),
-        shift=float(rng.normal(0.0, lie.shift)), opening=float(rng.uniform(*lie.opening)),
+        tips=(float(tips[0]), float(tips[1])), pressed=(float(pressed[0]), float(pressed[1])),
+        turn=float(rng.normal(0.0, lie.turn)), shift=float(rng.normal(0.0, lie.shift)),
+        opening=float(rng.uniform(*lie.opening)),
     )
 
 
