@@ -72,3 +72,18 @@ def test_same_value_samples_differ_only_in_time(cli, tmp_path: Path) -> None:
     b = write_log(tmp_path / "b.mcap", [(topics.LASER_SAMPLE, moved)])
     report = json.loads(cli("diff", a, b, "--json").stdout)
     assert report["topics"][0]["first_difference"]["field"] == "log_time"
+
+
+def test_thousands_of_topics_are_compared_in_one_pass(tmp_path: Path) -> None:
+    from eventlog.runtime.diff import diff_logs
+
+    count = 4000  # one pass per topic made this take minutes
+    with LogWriter(tmp_path / "a.mcap") as a, LogWriter(tmp_path / "b.mcap") as b:
+        for i in range(count):
+            sample = LaserSample(header=Header(seq=0, stamp_ns=i * 1000, frame_id="laser"), pan_rad=0.0,
+                                 tilt_rad=0.0, range_m=1.0)
+            a.write(f"eventlog/many/{i}", sample)
+            b.write(f"eventlog/many/{i}", msgspec.structs.replace(sample, range_m=1.0 + (i == 17)))
+    diffs = diff_logs(tmp_path / "a.mcap", tmp_path / "b.mcap")
+    assert len(diffs) == count and all(d.count_a == d.count_b == 1 for d in diffs)
+    assert [d.topic for d in diffs if d.differing] == ["eventlog/many/17"]

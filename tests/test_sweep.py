@@ -10,9 +10,10 @@ import pytest
 from distributed import LocalCluster
 
 from eventlog.files.reader import LogReader
+from eventlog.runtime import batch
 from eventlog.runtime.batch import ReplayTask, executor, run_tasks
 from eventlog.runtime.consumer_specs import parse_settings, specs_for
-from eventlog.runtime.replay import replay_file
+from eventlog.runtime.replay import ReplayResult, replay_file
 from eventlog.runtime.sweep import grid_points, parse_grid, point_name
 
 GOLDEN = Path(__file__).resolve().parents[1] / "recordings" / "teach-2b.mcap"
@@ -61,16 +62,36 @@ def test_replay_on_the_cluster_and_with_local_jobs_match(cli, cluster: str, tmp_
     assert (tmp_path / "cluster.mcap").read_bytes() == expected
 
 
-def test_a_failed_task_is_tried_again_and_a_lasting_failure_is_reported(cluster: str, tmp_path: Path) -> None:
-    specs = tuple(specs_for(["teach.features"], {}, ["eventlog/teach/lapel_scores"]))
-    missing = ReplayTask(tmp_path / "no-such.mcap", tmp_path / "a.mcap", specs, "missing")
-    good = ReplayTask(GOLDEN, tmp_path / "b.mcap", specs, "good")
+def test_a_failed_task_is_tried_again_and_a_lasting_failure_is_reported(monkeypatch: pytest.MonkeyPatch,
+                                                                         tmp_path: Path) -> None:
+    """Faults injected into the task runner (a worker losing its disk): the retry logic is the executor's
+    caller, the same for the pool and the cluster."""
+    failures = {"flaky": 1, "broken": 99}
+    real = batch.run_task
+
+    def faulty(task: ReplayTask) -> ReplayResult:
+        if failures.get(task.label, 0) > 0:
+            failures[task.label] -= 1
+            raise OSError(f"{task.label}: no space left on device")
+        return real(task)
+
+    monkeypatch.setattr(batch, "run_task", faulty)
+    specs = tuple(specs_for(["teach.features"], {}, []))
+    tasks = [ReplayTask(GOLDEN, tmp_path / f"{label}.mcap", specs, label) for label in ("flaky", "broken", "fine")]
     seen: list[str] = []
-    with executor(1, cluster) as pool:
-        outcomes = run_tasks([missing, good], pool, retries=2, done=lambda o: seen.append(o.task.label))
-    assert sorted(seen) == ["good", "missing"]
-    assert outcomes[0].result is None and outcomes[0].tries == 3 and "no-such.mcap" in outcomes[0].error
-    assert outcomes[1].result is not None and outcomes[1].tries == 1 and (tmp_path / "b.mcap").exists()
+    with executor(1, None) as pool:
+        outcomes = run_tasks(tasks, pool, retries=2, done=lambda o: seen.append(o.task.label))
+    assert sorted(seen) == ["broken", "fine", "flaky"]
+    flaky, broken, fine = outcomes
+    assert flaky.result is not None and flaky.tries == 2 and (tmp_path / "flaky.mcap").exists()
+    assert broken.result is None and broken.tries == 3 and "no space left" in broken.error
+    assert fine.result is not None and fine.tries == 1
+
+
+def test_bad_input_in_a_task_is_a_one_line_error_not_a_retry(cli, cluster: str, tmp_path: Path) -> None:
+    (tmp_path / "fake.mcap").write_bytes(GOLDEN.read_bytes()[:-100])  # cut: its summary is gone
+    message = cli("replay", tmp_path / "fake.mcap", "-o", tmp_path / "out.mcap", "--cluster", cluster).one_line_error()
+    assert "fake.mcap" in message
 
 
 @pytest.mark.parametrize("args, message", [

@@ -20,6 +20,7 @@ from eventlog.files.codec import JSON
 from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
 from eventlog.runtime.consumer_specs import specs_for
+from eventlog.runtime.diff import diff_logs
 from eventlog.runtime.recording import record_session
 from eventlog.runtime.replay import replay_file
 from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
@@ -62,8 +63,12 @@ def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
             for _ in make_reader(f).iter_messages(log_time_order=True):
                 pass
 
+    def diff() -> None:
+        diff_logs(recording, recording)
+
     replay_s = _best_of(runs, replay)
     typed_s, bare_s = _best_of(runs, typed), _best_of(runs, bare)
+    diff_s = _best_of(runs, diff)
     simulated_s = (stats.message_end_time - stats.message_start_time) / 1e9
     return {
         "file_bytes": recording.stat().st_size,
@@ -77,6 +82,8 @@ def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
         "typed_read_s": round(typed_s, 4),
         "bare_mcap_read_s": round(bare_s, 4),
         "typed_vs_bare_ratio": round(bare_s / typed_s, 3),
+        "diff_s": round(diff_s, 4),
+        "diff_vs_two_reads_ratio": round(2 * typed_s / diff_s, 3),
     }
 
 
@@ -108,4 +115,5 @@ def run(runs: int = 3) -> dict[str, Any]:
             results[name] = bench_file(recording, Path(tmp), runs)
             results[f"{name}_json"] = bench_file(json_copy, Path(tmp), runs)
             results[name]["protobuf_vs_json"] = protobuf_vs_json(results[name], results[f"{name}_json"])
-    return {"goals": {"x_real_time": ">= 50", "typed_vs_bare_ratio": ">= 0.5"}, "scenarios": results}
+    return {"goals": {"x_real_time": ">= 50", "typed_vs_bare_ratio": ">= 0.5",
+                      "diff_vs_two_reads_ratio": ">= 0.5"}, "scenarios": results}

@@ -49,11 +49,11 @@ def replay(
     from eventlog.runtime.replay import check_inputs_agree, output_paths
 
     at_least("--jobs", jobs, 1)
-    check_inputs_agree(inputs)
+    topics, messages = check_inputs_agree(inputs)
     outputs = output_paths(inputs, output)
-    specs = _specs(inputs, consumers, settings or [])
+    specs = _specs(topics, consumers, settings or [])
     tasks = [_task(i, o, specs, "", force) for i, o in zip(inputs, outputs)]
-    with event_progress(_message_count(inputs), "replay") as advance:
+    with event_progress(messages, "replay") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
     for o in outcomes:
         if o.result:
@@ -80,7 +80,7 @@ def sweep(
     from eventlog.runtime.sweep import grid_points, parse_grid, point_name, summary, write_summary
 
     at_least("--jobs", jobs, 1)
-    check_inputs_agree(inputs)
+    topics, messages = check_inputs_agree(inputs)
     if len({p.name for p in inputs}) != len(inputs):
         raise EventlogError("several inputs share a file name; sweep them separately")
     if output.exists() and not output.is_dir():
@@ -88,11 +88,11 @@ def sweep(
     points = grid_points([parse_grid(g) for g in grid])
     tasks = []
     for point in points:
-        specs = _specs(inputs, consumers, [*(settings or []), *point])
+        specs = _specs(topics, consumers, [*(settings or []), *point])
         directory = output / point_name(point)
         directory.mkdir(parents=True, exist_ok=True)
         tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force) for i in inputs]
-    with event_progress(_message_count(inputs) * len(points), "sweep") as advance:
+    with event_progress(messages * len(points), "sweep") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
     report = summary(points, outcomes)
     json_path, png_path = write_summary(report, output)
@@ -105,14 +105,9 @@ def sweep(
     _fail_on(outcomes)
 
 
-def _specs(inputs: list[Path], consumers: str | None, settings: list[str]) -> tuple[ConsumerSpec, ...]:
-    from eventlog.files.reader import LogReader
+def _specs(topics: set[str], consumers: str | None, settings: list[str]) -> tuple[ConsumerSpec, ...]:
     from eventlog.runtime.consumer_specs import parse_settings, specs_for
 
-    topics: set[str] = set()
-    for path in inputs:
-        with LogReader(path) as reader:
-            topics.update(c.topic for c in reader.contents.channels.values())
     return tuple(specs_for(consumers.split(",") if consumers else None, parse_settings(settings), topics))
 
 
@@ -122,16 +117,6 @@ def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label
 
     check_output(output, force=force)
     return ReplayTask(input_path, output, specs, label, force)
-
-
-def _message_count(inputs: list[Path]) -> int:
-    from eventlog.files.reader import LogReader
-
-    total = 0
-    for path in inputs:
-        with LogReader(path) as reader:
-            total += reader.contents.statistics.message_count
-    return total
 
 
 def _run(tasks: list[ReplayTask], jobs: int, cluster: str | None,

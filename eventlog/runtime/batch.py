@@ -10,7 +10,9 @@ share every line past the choice of executor.
 
 Each task writes one results file with the same bytes a local ``eventlog replay`` writes (replay
 runs BLAS on one thread, so a worker's core count cannot change a float). A failed task is
-tried again up to ``retries`` times and, if it still fails, reported; none is silently missing.
+tried again up to ``retries`` times and, if it still fails, reported; none is silently missing. Bad
+input (an ``EventlogError``, such as a payload that does not match its schema) is not retried: it
+ends the run with its one-line error.
 """
 
 from __future__ import annotations
@@ -112,7 +114,9 @@ def run_tasks(tasks: Sequence[ReplayTask], pool: Executor, *, retries: int = RET
             i = pending.pop(future)
             try:
                 outcome = TaskOutcome(tasks[i], future.result(), "", tries[i])
-            except Exception as e:  # any task failure is tried again, then reported
+            except EventlogError:
+                raise  # bad input fails the same way every time: a one-line error, not a retry
+            except Exception as e:  # any other failure (a lost worker, a full disk) is tried again, then reported
                 if tries[i] <= retries:
                     tries[i] += 1
                     pending[pool.submit(run_task, tasks[i])] = i

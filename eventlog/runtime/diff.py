@@ -6,8 +6,9 @@ and the largest absolute and relative difference of every numeric field.
 
 from __future__ import annotations
 
-import itertools
+import heapq
 import math
+from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,21 +60,43 @@ class Tolerance:
 
 def diff_logs(path_a: Path, path_b: Path, *, topics: Sequence[str] | None = None,
               tolerance: Tolerance = Tolerance()) -> list[TopicDiff]:
-    """Compare two files; one ``TopicDiff`` per topic found in either, sorted by topic."""
+    """Compare two files in one pass over each; one ``TopicDiff`` per topic found in either, sorted by topic.
+
+    Both files are read once, in log-time order, side by side: the n-th message of a topic in A is
+    compared with the n-th of that topic in B as soon as both have been read, so what is held in
+    memory is only how far one file's topic runs ahead of the other's.
+    """
     with LogReader(path_a) as a, LogReader(path_b) as b:
         schemas_a, schemas_b = _schemas(a), _schemas(b)
         names = sorted(set(schemas_a) | set(schemas_b))
         if topics:
             names = [t for t in names if t in set(topics)]
-        diffs = []
+        diffs = {}
         for topic in names:
             d = TopicDiff(topic, schema_a=schemas_a.get(topic, ("", b""))[0],
                           schema_b=schemas_b.get(topic, ("", b""))[0])
             d.schema_changed = topic in schemas_a and topic in schemas_b and schemas_a[topic] != schemas_b[topic]
-            _compare_messages(d, a.messages([topic], raw=True) if topic in schemas_a else iter(()),
-                              b.messages([topic], raw=True) if topic in schemas_b else iter(()), tolerance)
-            diffs.append(d)
-        return diffs
+            diffs[topic] = d
+        both = {t for t in names if t in schemas_a and t in schemas_b}
+        waiting: dict[tuple[str, bool], deque[LogMessage]] = {}
+        stream_a = a.messages([t for t in names if t in schemas_a], raw=True)
+        stream_b = b.messages([t for t in names if t in schemas_b], raw=True)
+        for in_a, m in heapq.merge(((True, m) for m in stream_a), ((False, m) for m in stream_b),
+                                   key=lambda pair: pair[1].log_time):
+            d = diffs[m.topic]
+            if in_a:
+                d.count_a += 1
+            else:
+                d.count_b += 1
+            if m.topic not in both:
+                continue
+            other = waiting.get((m.topic, not in_a))
+            if other:
+                ma, mb = (m, other.popleft()) if in_a else (other.popleft(), m)
+                _compare(d, ma, mb, tolerance)
+            else:
+                waiting.setdefault((m.topic, in_a), deque()).append(m)
+        return list(diffs.values())
 
 
 def _schemas(reader: LogReader) -> dict[str, tuple[str, bytes]]:
@@ -85,21 +108,19 @@ def _schemas(reader: LogReader) -> dict[str, tuple[str, bytes]]:
     return found
 
 
-def _compare_messages(d: TopicDiff, a: Iterator[LogMessage], b: Iterator[LogMessage], tol: Tolerance) -> None:
-    for ma, mb in itertools.zip_longest(a, b):
-        d.count_a += ma is not None
-        d.count_b += mb is not None
-        if ma is None or mb is None or ma.data == mb.data and ma.log_time == mb.log_time:
-            continue
-        first = None
-        for path, va, vb in _differences(_content(ma), _content(mb), "", d.fields, tol):
-            first = first or (path, va, vb)
-        if first is not None:
-            d.differing += 1
-            if d.first is None:
-                d.first = {"seq": ma.sequence, "log_time": ma.log_time,
-                           "field": first[0].removeprefix("message.") or "(message)",
-                           "a": _short(first[1]), "b": _short(first[2])}
+def _compare(d: TopicDiff, ma: LogMessage, mb: LogMessage, tol: Tolerance) -> None:
+    """Compare the n-th message of a topic in A with the n-th in B."""
+    if ma.data == mb.data and ma.log_time == mb.log_time:
+        return
+    first = None
+    for path, va, vb in _differences(_content(ma), _content(mb), "", d.fields, tol):
+        first = first or (path, va, vb)
+    if first is not None:
+        d.differing += 1
+        if d.first is None:
+            d.first = {"seq": ma.sequence, "log_time": ma.log_time,
+                       "field": first[0].removeprefix("message.") or "(message)",
+                       "a": _short(first[1]), "b": _short(first[2])}
 
 
 def _content(m: LogMessage) -> Any:

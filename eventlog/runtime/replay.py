@@ -106,16 +106,20 @@ def _topic_schemas(reader: LogReader) -> dict[str, str]:
     return found
 
 
-def check_inputs_agree(paths: Sequence[Path]) -> None:
-    """Refuse inputs that carry the same topic with different schemas."""
+def check_inputs_agree(paths: Sequence[Path]) -> tuple[set[str], int]:
+    """Refuse results files and inputs that carry the same topic with different schemas; return the
+    topics the inputs hold and their message count (each input's summary is read once)."""
     seen: dict[str, tuple[str, Path]] = {}
+    messages = 0
     for path in paths:
         with LogReader(path) as reader:
             check_recording(reader)
+            messages += reader.contents.statistics.message_count
             for topic, schema in _topic_schemas(reader).items():
                 other = seen.setdefault(topic, (schema, path))
                 if other[0] != schema:
                     raise EventlogError(f"topic {topic} has schema {other[0]} in {other[1]} but {schema} in {path}")
+    return set(seen), messages
 
 
 def output_paths(inputs: Sequence[Path], output: Path) -> list[Path]:
