@@ -28,9 +28,9 @@ def test_info_json_describes_the_log(cli, tmp_path: Path) -> None:
     assert list(info["chunks"]) == ["zstd"] and info["chunks"]["zstd"] >= 3
     assert info["topics"] == [
         {"topic": topics.LASER_SAMPLE, "schema": LaserSample.__schema__, "schema_encoding": "jsonschema",
-         "message_encoding": "json", "messages": 301, "rate_hz": 100.0, "losses": {}, "plugin": ""},
+         "message_encoding": "json", "messages": 301, "rate_hz": 100.0, "losses": {}, "plugin": "", "tail_known": None},
         {"topic": topics.LEAP_GESTURE, "schema": LeapGesture.__schema__, "schema_encoding": "jsonschema",
-         "message_encoding": "json", "messages": 31, "rate_hz": 10.0, "losses": {}, "plugin": ""}]
+         "message_encoding": "json", "messages": 31, "rate_hz": 10.0, "losses": {}, "plugin": "", "tail_known": None}]
     assert info["metadata"] == {"session": {"scenario": "teach", "seed": "4"}}
     assert info["attachments"] == [{"name": "model.json", "media_type": "application/json", "bytes": 2}]
 

@@ -13,7 +13,7 @@ import zenoh
 
 from eventlog import __version__
 from eventlog.bus.recorder import RECORDING_METADATA, Recorder, TopicStats
-from eventlog.bus.session import EventPublisher
+from eventlog.bus.session import LAST_SEQ_ROOT, EventPublisher
 from eventlog.files.codec import encode
 from eventlog.files.reader import LogReader
 from eventlog.runtime.recording import wait_until_connected
@@ -144,7 +144,7 @@ def test_queue_full_drops_are_counted_exactly_and_shown_by_info(bus, cli, tmp_pa
     stats = _record(bus, tmp_path / "log.mcap", publish, queue_bytes=4096)
     depth, samples = stats[topics.KINECT_DEPTH], stats[topics.LASER_SAMPLE]
     assert (depth.messages, depth.dropped) == (0, 5)
-    assert samples.messages + samples.dropped == 40 and samples.gaps <= samples.dropped
+    assert samples.messages + samples.dropped == 40 and samples.gaps == 0
     recording = json.loads(_metadata(tmp_path / "log.mcap")[RECORDING_METADATA][topics.KINECT_DEPTH])
     assert recording["dropped"] == 5
     assert "dropped 5" in cli("info", tmp_path / "log.mcap").ok().flat
@@ -165,7 +165,7 @@ def test_a_burst_into_a_small_queue_loses_nothing_silently(bus, tmp_path: Path) 
     with LogReader(tmp_path / "log.mcap") as reader:
         kept = [m.sequence for m in reader.messages(raw=True)]
     assert stats.messages == len(kept) and stats.messages + stats.dropped == 3000
-    assert kept == sorted(kept) and stats.gaps == kept[-1] + 1 - len(kept)
+    assert kept == sorted(kept) and stats.gaps == 0  # each loss counted once, under its cause: the queue
 
 
 def test_payloads_over_the_size_limit_are_refused_and_counted(bus, tmp_path: Path) -> None:
@@ -194,3 +194,49 @@ def test_a_publisher_on_the_invalid_channel_is_kept_as_invalid_and_recording_goe
         invalid = [e for _, e in reader.events([topics.INVALID])]
     assert [e.topic for e in invalid] == [topics.INVALID, topics.LASER_SAMPLE]
     assert "recorder's own channel" in invalid[0].error and invalid[0].payload == encode(laser(0, START_NS))
+
+
+def test_losses_at_the_tail_are_counted_from_the_announced_last_seq(bus, cli, tmp_path: Path) -> None:
+    listener, connector = bus
+
+    def publish(publisher: EventPublisher) -> int:
+        for seq in range(5):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq))
+        # seqs 5..9 lost upstream: only the end-of-stream record (as close() sends) tells of them
+        connector.put(f"{LAST_SEQ_ROOT}/{topics.LASER_SAMPLE}", b"9")
+        connector.put("eventlog/foreign", b'{"header":{"seq":0,"stamp_ns":1}}',
+                      encoding=zenoh.Encoding.APPLICATION_JSON.with_schema(LaserSample.__schema__))
+        return 6
+
+    stats = _record(bus, tmp_path / "log.mcap", publish)
+    sample = stats[topics.LASER_SAMPLE]
+    assert (sample.messages, sample.gaps, sample.dropped, sample.tail_known) == (5, 5, 0, True)
+    assert not stats["eventlog/foreign"].tail_known
+    info = {t["topic"]: t for t in json.loads(cli("info", "--json", tmp_path / "log.mcap").ok().stdout)["topics"]}
+    assert info[topics.LASER_SAMPLE]["losses"] == {"gaps": 5} and info[topics.LASER_SAMPLE]["tail_known"]
+    assert info["eventlog/foreign"]["tail_known"] is False
+    assert "tail unknown" in cli("info", tmp_path / "log.mcap").ok().flat
+
+
+def test_topics_past_the_channel_cap_are_refused_counted_and_recording_goes_on(bus, tmp_path: Path) -> None:
+    def publish(publisher: EventPublisher) -> int:
+        for i in range(6):
+            publisher.publish(f"eventlog/many/{i}", laser(0, START_NS + i))
+        for seq in range(1, 4):
+            publisher.publish("eventlog/many/0", laser(seq, START_NS + 10 + seq))
+        return 9
+
+    listener, connector = bus
+    recorder = Recorder(listener, tmp_path / "log.mcap", max_channels=3)
+    publisher = EventPublisher(connector)
+    wait_until_connected(connector)
+    publish(publisher)
+    deadline = time.monotonic() + 10
+    while recorder.taken + recorder.refused["channels"] < 9:
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    publisher.close()
+    stats = recorder.stop()
+    assert sorted(stats) == ["eventlog/many/0", "eventlog/many/1", "eventlog/many/2"]
+    assert stats["eventlog/many/0"].messages == 4 and recorder.refused["channels"] == 3
+    assert _metadata(tmp_path / "log.mcap")["recorder"]["refused_channels"] == "3"

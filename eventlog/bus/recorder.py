@@ -4,7 +4,13 @@ The zenoh callback only copies the sample into a queue bounded in bytes; a write
 each payload against its schema (JSON, or protobuf of Foxglove's types with the header's seq in the
 sample's attachment), writes it, and counts everything: messages and bytes per topic,
 drops when the queue is full, gaps in a topic's ``seq``, and payloads that fail their schema (kept
-whole on ``eventlog/_invalid``) or exceed the size limit (refused, counted).
+whole on ``eventlog/_invalid``) or exceed the size limit (refused, counted). Each loss is counted once,
+under its cause: a seq gap that queue drops explain is not a gap, and the last ``seq`` that eventlog
+publishers announce (``eventlog.bus.session.LAST_SEQ_ROOT``) counts losses at a topic's tail.
+
+Keys are mapped to topics by ``eventlog.bus.keys``; ``_eventlog/**`` (control traffic) is never recorded.
+Under ``eventlog/`` every payload must be an eventlog event; any other key is foreign and recorded as it
+comes, in its own encoding, with the schema that a player serves on ``_eventlog/schema/**`` when there is one.
 """
 
 from __future__ import annotations
@@ -19,8 +25,9 @@ from pathlib import Path
 import msgspec
 import zenoh
 
+from eventlog.bus.keys import is_control, key_to_topic, topic_to_key
 from eventlog.bus.latency import LatencyHistogram
-from eventlog.bus.session import KEY_ROOT, schema_of
+from eventlog.bus.session import KEY_ROOT, LAST_SEQ_ROOT, SCHEMA_ROOT, schema_of
 from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON, PROTOBUF, decodable, decode, encode, event_type
 from eventlog.files.protobuf import seq_of
@@ -43,6 +50,14 @@ RECORDER_METADATA = "recorder"
 """The recorder's own figures: write latency percentiles, peak queue fill."""
 STOPPED_AFTER_S = 1.0
 """A topic silent this long (or ten of its periods, when longer) as recording ends has stopped."""
+MAX_CHANNELS = 4096
+"""Topics a recording may create (MCAP channel ids are 16-bit); samples on more are refused and counted."""
+MAX_SCHEMAS = 1024
+"""Foreign schema names a recording may create; samples with more are refused and counted."""
+SCHEMA_QUERY_S = 0.5
+"""How long the writer waits for a player to serve a foreign schema."""
+EVENTLOG_PREFIX = "eventlog/"
+"""Topics under this prefix carry eventlog events only; others are foreign."""
 
 
 @dataclass
@@ -65,6 +80,8 @@ class TopicStats:
     first_ns: int | None = None
     last_ns: int | None = None
     last_receive_ns: int | None = None
+    tail_known: bool = False
+    """Whether the publisher announced its last ``seq``, so losses at the end are counted in ``gaps``."""
 
 
 class _Sample(msgspec.Struct, array_like=True):
@@ -73,7 +90,17 @@ class _Sample(msgspec.Struct, array_like=True):
     encoding: str
     schema: str
     received_ns: int
-    attachment: bytes | None
+    attachment: bytes | None = None
+    dropped_before: int = 0
+    """Queue drops on this topic since the previous sample queued on it: they explain that much of a seq gap."""
+    last_seq: int | None = None
+    """Not a message: the publisher's announcement of the last seq it sent on ``key``."""
+    schema_data: bytes | None = None
+    """Not a message: a player's announcement of schema ``schema`` (encoding ``encoding``) before its first use."""
+
+    @property
+    def is_message(self) -> bool:
+        return self.last_seq is None and self.schema_data is None
 
 
 _STATS_BOUND = len(msgspec.json.encode({f.name: -2**63 for f in fields(TopicStats)})) + 256
@@ -87,12 +114,23 @@ class Recorder:
     def __init__(self, session: zenoh.Session, output: str | Path, keyexprs: Sequence[str] = (KEY_ROOT,), *,
                  scenario: str = "", seed: int | None = None, extra: dict[str, object] | None = None,
                  queue_bytes: int = QUEUE_BYTES, max_payload: int = MAX_PAYLOAD,
-                 on_stop: Callable[[], None] | None = None):
+                 on_stop: Callable[[], None] | None = None, wanted: Callable[[str], bool] | None = None,
+                 max_channels: int = MAX_CHANNELS, max_schemas: int = MAX_SCHEMAS):
         """``on_stop`` is called from the writer thread when the recorder stops by itself: the file size limit
-        (RLIMIT_FSIZE) is reached or a write failed; ``stop`` then raises with the reason."""
+        (RLIMIT_FSIZE) is reached or a write failed; ``stop`` then raises with the reason. ``wanted`` picks
+        the topics to record (all by default)."""
         self.output = Path(output)
         self.stats: dict[str, TopicStats] = {}
+        self.refused = {"channels": 0, "schemas": 0}
+        """Samples refused because the recording already has ``max_channels`` topics or ``max_schemas`` schemas."""
         self.error = ""
+        self._wanted = wanted
+        self._max_channels = max_channels
+        self._max_schemas = max_schemas
+        self._schemas: dict[str, tuple[str, bytes]] = {}
+        """Foreign schema name -> (schema encoding, data), as served by a player (or unknown: "", b"")."""
+        self._pending_drops: dict[str, int] = {}
+        self._announced: dict[str, int] = {}
         self._session = session
         self._queue: deque[_Sample] = deque()
         self._queued_bytes = 0
@@ -122,11 +160,18 @@ class Recorder:
         self._progress = session.declare_publisher(PROGRESS_KEY)
         self._thread = threading.Thread(target=self._write_loop, name="eventlog-recorder", daemon=True)
         self._thread.start()
-        self._subscribers = [session.declare_subscriber(k, self._on_sample) for k in keyexprs]
+        # the announcements' subscribers first: a publisher that sees the data subscriber sees them too
+        self._subscribers = [session.declare_subscriber(f"{LAST_SEQ_ROOT}/**", self._on_last_seq),
+                             session.declare_subscriber(f"{SCHEMA_ROOT}/**", self._on_schema)]
+        self._subscribers += [session.declare_subscriber(k, self._on_sample) for k in keyexprs]
 
-    def _stats(self, topic: str) -> TopicStats:
+    def _stats(self, topic: str) -> TopicStats | None:
+        """The stats of ``topic``, created on first use; None (refused, counted) past ``max_channels``."""
         stats = self.stats.get(topic)
         if stats is None:
+            if len(self.stats) >= self._max_channels and topic != topics.INVALID:
+                self.refused["channels"] += 1
+                return None
             stats = self.stats[topic] = TopicStats()
             self._writer.reserve += len(topic.encode()) + _STATS_BOUND
         return stats
@@ -135,20 +180,53 @@ class Recorder:
         """The zenoh callback: copy and enqueue, never block on the disk."""
         received = time.time_ns()
         key = str(sample.key_expr)
+        if is_control(key):
+            return
+        topic = key_to_topic(key)
+        if self._wanted is not None and not self._wanted(topic):
+            return
         size = len(sample.payload)
         message_encoding, schema = schema_of(sample.encoding)
         with self._lock:
-            stats = self._stats(key)
+            stats = self._stats(topic)
+            if stats is None:
+                return
             if size > self._max_payload:
                 stats.oversized += 1
+                self._pending_drops[topic] = self._pending_drops.get(topic, 0) + 1
             elif self._queued_bytes + size > self._queue_bytes or self._stopping:
                 stats.dropped += 1
+                self._pending_drops[topic] = self._pending_drops.get(topic, 0) + 1
             else:
                 attachment = None if sample.attachment is None else sample.attachment.to_bytes()
-                self._queue.append(_Sample(key, sample.payload.to_bytes(), message_encoding, schema, received,
-                                           attachment))
+                self._queue.append(_Sample(topic, sample.payload.to_bytes(), message_encoding, schema, received,
+                                           attachment, self._pending_drops.pop(topic, 0)))
                 self._queued_bytes += size
                 self.peak_queued_bytes = max(self.peak_queued_bytes, self._queued_bytes)
+                self._ready.notify()
+
+    def _on_last_seq(self, sample: zenoh.Sample) -> None:
+        """An eventlog publisher's announcement of the last seq it sent on a topic: queued in order with the data."""
+        topic = key_to_topic(str(sample.key_expr)[len(LAST_SEQ_ROOT) + 1:])
+        try:
+            seq = int(sample.payload.to_bytes())
+        except ValueError:
+            return
+        with self._lock:
+            if topic in self.stats and not self._stopping:
+                self._queue.append(_Sample(topic, b"", "", "", time.time_ns(), last_seq=seq))
+                self._ready.notify()
+
+    def _on_schema(self, sample: zenoh.Sample) -> None:
+        """A player's schema, put before the first message that uses it: queued in order with the data."""
+        if sample.attachment is None or len(sample.payload) > self._max_payload:
+            return
+        name = key_to_topic(str(sample.key_expr)[len(SCHEMA_ROOT) + 1:])
+        encoding = sample.attachment.to_bytes().decode(errors="replace")
+        with self._lock:
+            if not self._stopping:
+                self._queue.append(_Sample("", b"", encoding, name, time.time_ns(),
+                                           schema_data=sample.payload.to_bytes()))
                 self._ready.notify()
 
     def _write_loop(self) -> None:
@@ -161,6 +239,13 @@ class Recorder:
                     self._queue.clear()
                     done = self._stopping and not batch
                 for i, sample in enumerate(batch):
+                    if sample.last_seq is not None:
+                        self._announced[sample.key] = max(sample.last_seq, self._announced.get(sample.key, -1))
+                        continue
+                    if sample.schema_data is not None:
+                        if sample.schema not in self._schemas and len(self._schemas) < self._max_schemas:
+                            self._schemas[sample.schema] = (sample.encoding, sample.schema_data)
+                        continue
                     try:
                         self._write(sample)
                         self._unflushed.append(sample.received_ns)
@@ -170,7 +255,7 @@ class Recorder:
                                                  "message before it")
                         return
                 if batch:
-                    written, taken = sum(len(s.payload) for s in batch), len(batch)
+                    written, taken = sum(len(s.payload) for s in batch), sum(s.is_message for s in batch)
                     batch.clear()  # free the payloads before the queue may take as many again
                     with self._lock:  # the batch counts against the bound until it is written
                         self._queued_bytes -= written
@@ -190,7 +275,8 @@ class Recorder:
         with self._lock:
             self._stopping = True
             for sample in [*unwritten, *self._queue]:
-                self._stats(sample.key).dropped += 1
+                if sample.is_message:
+                    self.stats[sample.key].dropped += 1
             self._queue.clear()
         self.error = reason
         if write_failed:
@@ -221,8 +307,10 @@ class Recorder:
             self._writer.metadata(RECORDER_METADATA, {
                 "write_latency_ms": msgspec.json.encode(self.write_latency.summary_ms()).decode(),
                 "peak_queued_bytes": str(self.peak_queued_bytes), "queue_bytes": str(self._queue_bytes),
-                "max_payload": str(self._max_payload)})
+                "max_payload": str(self._max_payload), "max_channels": str(self._max_channels),
+                "refused_channels": str(self.refused["channels"]), "refused_schemas": str(self.refused["schemas"])})
             with self._lock:
+                self._count_tails()
                 stats = sorted(self.stats.items())
             self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode() for t, s in stats})
             self._writer.close()
@@ -236,11 +324,23 @@ class Recorder:
         self.error += (f"; the file ends at its last complete chunk ({kept} bytes): "
                        "`eventlog recover` rewrites it with its index")
 
+    def _count_tails(self) -> None:
+        """Losses after a topic's last recorded seq, up to the last one its publisher announced, that the
+        queue drops after it do not explain: lost upstream, counted as gaps."""
+        for topic, announced in self._announced.items():
+            stats = self.stats[topic]
+            last = self._last_seq.get(topic, -1)
+            stats.gaps += max(0, announced - last - self._pending_drops.get(topic, 0))
+            stats.tail_known = True
+
     def _write(self, sample: _Sample) -> None:
-        stats = self._stats(sample.key)
+        stats = self.stats[sample.key]
         if sample.key == topics.INVALID:
             self._write_invalid(sample, stats,
                                 f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
+            return
+        if not sample.key.startswith(EVENTLOG_PREFIX):
+            self._write_foreign(sample, stats)
             return
         if not decodable(sample.schema, sample.encoding) or event_type(sample.schema) is None:
             reason = f"unknown schema {sample.schema!r}" if sample.encoding == JSON else \
@@ -266,26 +366,69 @@ class Recorder:
             return
         channel = self._writer.channel(sample.key, sample.schema, message_encoding=sample.encoding)
         self._writer.write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
-        stats.schema = sample.schema
-        self._count_sequence(sample.key, header.seq, stats)
-        stats.messages += 1
-        stats.bytes += len(sample.payload)
-        stats.first_ns = header.stamp_ns if stats.first_ns is None else min(stats.first_ns, header.stamp_ns)
-        stats.last_ns = header.stamp_ns if stats.last_ns is None else max(stats.last_ns, header.stamp_ns)
-        stats.last_receive_ns = sample.received_ns
+        self._count_sequence(sample, header.seq, stats)
+        self._counted(sample, stats, header.stamp_ns)
         self._latest_ns = max(self._latest_ns, header.stamp_ns)
 
-    def _count_sequence(self, topic: str, seq: int, stats: TopicStats) -> None:
-        last = self._last_seq.get(topic)
+    def _write_foreign(self, sample: _Sample, stats: TopicStats) -> None:
+        """A sample on a foreign topic: written as it came, stamped with its arrival, its schema as served."""
+        encoding = self._writer.encoding(sample.key) or sample.encoding
+        if (stats.messages and stats.schema != sample.schema) or encoding != sample.encoding:
+            self._write_invalid(sample, stats, f"{sample.encoding};{sample.schema} on a topic recorded as "
+                                f"{encoding};{stats.schema}")
+            return
+        known = self._foreign_schema(sample.schema)
+        if known is None:
+            self.refused["schemas"] += 1
+            return
+        schema_encoding, schema_data = known
+        channel = self._writer.channel(sample.key, sample.schema, schema_encoding=schema_encoding,
+                                       schema_data=schema_data, message_encoding=sample.encoding)
+        try:
+            seq = seq_of(sample.attachment)  # a player's samples carry the recorded sequence
+        except ValueError:
+            seq = stats.messages
+        self._writer.write_bytes(channel, sample.payload, sample.received_ns, sample.received_ns, seq)
+        self._counted(sample, stats, sample.received_ns)
+
+    def _foreign_schema(self, name: str) -> tuple[str, bytes] | None:
+        """(schema encoding, data) of a foreign schema: as a player announced it, else asked once of whoever serves
+        it (a player that started before this recorder); None when the recording already has ``max_schemas``."""
+        known = self._schemas.get(name)
+        if known is not None:
+            return known
+        if len(self._schemas) >= self._max_schemas:
+            return None
+        known = ("", b"")
+        if name:
+            for reply in self._session.get(f"{SCHEMA_ROOT}/{topic_to_key(name)}", timeout=SCHEMA_QUERY_S):
+                if reply.ok is not None and reply.ok.attachment is not None:
+                    known = (reply.ok.attachment.to_bytes().decode(errors="replace"), reply.ok.payload.to_bytes())
+                    break
+        self._schemas[name] = known
+        return known
+
+    def _counted(self, sample: _Sample, stats: TopicStats, stamp_ns: int) -> None:
+        stats.schema = sample.schema
+        stats.messages += 1
+        stats.bytes += len(sample.payload)
+        stats.first_ns = stamp_ns if stats.first_ns is None else min(stats.first_ns, stamp_ns)
+        stats.last_ns = stamp_ns if stats.last_ns is None else max(stats.last_ns, stamp_ns)
+        stats.last_receive_ns = sample.received_ns
+
+    def _count_sequence(self, sample: _Sample, seq: int, stats: TopicStats) -> None:
+        """Seq gaps not explained by the queue drops (or refusals) before this sample: lost upstream."""
+        last = self._last_seq.get(sample.key)
         if last is not None:
             if seq > last + 1:
-                stats.gaps += seq - last - 1
+                stats.gaps += max(0, seq - last - 1 - sample.dropped_before)
             elif seq <= last:
                 stats.restarts += 1
-        self._last_seq[topic] = seq
+        self._last_seq[sample.key] = seq
 
     def _write_invalid(self, sample: _Sample, stats: TopicStats, error: str) -> None:
-        invalid = self._stats(topics.INVALID)
+        with self._lock:
+            invalid = self._stats(topics.INVALID)
         event = InvalidMessage(header=Header(seq=invalid.messages, stamp_ns=self._latest_ns, frame_id=""),
                                topic=sample.key, schema=sample.schema, error=error, payload=sample.payload)
         data = encode(event)

@@ -4,10 +4,15 @@ from __future__ import annotations
 
 import json
 import socket
+import time
 from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import zenoh
 
+from eventlog.bus.keys import CONTROL_ROOT, topic_to_key
 from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON, PROTOBUF, encode, message_encoding
 from eventlog.files.protobuf import seq_attachment, seq_of
@@ -15,9 +20,17 @@ from schemas import Event
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 KEY_ROOT = "eventlog/**"
-_ZENOH = {JSON: zenoh.Encoding.APPLICATION_JSON, PROTOBUF: zenoh.Encoding.APPLICATION_PROTOBUF}
+_ZENOH = {JSON: zenoh.Encoding.APPLICATION_JSON, PROTOBUF: zenoh.Encoding.APPLICATION_PROTOBUF,
+          "cdr": zenoh.Encoding.APPLICATION_CDR, "cbor": zenoh.Encoding.APPLICATION_CBOR}
 _MESSAGE = {str(v): k for k, v in _ZENOH.items()}
 """zenoh's encoding of each MCAP message encoding, and back."""
+LAST_SEQ_ROOT = f"{CONTROL_ROOT}/last_seq"
+"""``_eventlog/last_seq/<key>``: the last seq an eventlog publisher sent on ``<key>`` (every second and at close),
+so a recorder counts the losses at a topic's tail."""
+SCHEMA_ROOT = f"{CONTROL_ROOT}/schema"
+"""``_eventlog/schema/<name as a key>``: a player's queryable serving the foreign schemas it publishes
+(payload: the schema data; attachment: its MCAP schema encoding)."""
+LAST_SEQ_PERIOD_S = 1.0
 
 
 def free_endpoint(host: str = "127.0.0.1") -> str:
@@ -27,37 +40,94 @@ def free_endpoint(host: str = "127.0.0.1") -> str:
         return f"tcp/{host}:{s.getsockname()[1]}"
 
 
-def open_session(listen: Sequence[str] = (), connect: Sequence[str] = (), *,
-                 connect_timeout_s: float | None = None) -> zenoh.Session:
-    """A zenoh peer with multicast scouting off, listening and connecting only where told.
+MODES = ("peer", "client", "router")
+
+
+def zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), *, mode: str | None = None,
+                 config_file: str | Path | None = None, multicast_scouting: bool = False,
+                 connect_timeout_s: float | None = None) -> zenoh.Config:
+    """A zenoh configuration as zenoh's own tools build it: a JSON5 file if given, then the mode and endpoints
+    given override it. Multicast scouting is off unless asked for; gossip scouting is off without a file.
 
     With ``connect_timeout_s``, opening fails when none of ``connect`` answers within that time (instead of
     retrying in the background)."""
-    config = zenoh.Config()
-    config.insert_json5("mode", '"peer"')
-    config.insert_json5("scouting/multicast/enabled", "false")
-    config.insert_json5("scouting/gossip/enabled", "false")
-    config.insert_json5("listen/endpoints", json.dumps(list(listen)))
-    config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    if config_file is not None:
+        try:
+            config = zenoh.Config.from_file(str(config_file))
+        except zenoh.ZError as e:
+            raise EventlogError(f"{config_file}: zenoh refuses this configuration: {_first_line(e)}") from None
+    else:
+        config = zenoh.Config()
+        config.insert_json5("mode", '"peer"')
+        config.insert_json5("scouting/gossip/enabled", "false")
+    if mode is not None:
+        if mode not in MODES:
+            raise EventlogError(f"--mode must be one of {', '.join(MODES)}, not {mode!r}")
+        config.insert_json5("mode", json.dumps(mode))
+    config.insert_json5("scouting/multicast/enabled", json.dumps(multicast_scouting))
+    for name, endpoints in (("listen", listen), ("connect", connect)):
+        if endpoints or config_file is None:
+            try:
+                config.insert_json5(f"{name}/endpoints", json.dumps(list(endpoints)))
+            except zenoh.ZError as e:
+                raise EventlogError(f"invalid --{name} endpoint in {', '.join(endpoints)}: {_first_line(e)}") from None
     if connect_timeout_s is not None and connect:
         config.insert_json5("connect/exit_on_failure", "true")
         config.insert_json5("connect/timeout_ms", str(round(connect_timeout_s * 1000)))
+    return config
+
+
+def open_session(listen: Sequence[str] = (), connect: Sequence[str] = (), **options: Any) -> zenoh.Session:
+    """A zenoh session (by default a peer with multicast scouting off), listening and connecting only where told;
+    ``options`` are those of ``zenoh_config``."""
+    config = zenoh_config(listen, connect, **options)
     try:
         return zenoh.open(config)
     except zenoh.ZError as e:
-        if connect_timeout_s is not None and "Unable to connect" in str(e):
-            raise EventlogError(f"nothing answers on {', '.join(connect)} (waited {connect_timeout_s:g} s)") from None
+        waited = options.get("connect_timeout_s")
+        if waited is not None and "Unable to connect" in str(e):
+            raise EventlogError(f"nothing answers on {', '.join(connect)} (waited {waited:g} s)") from None
         where = ", ".join([*listen, *connect]) or "no endpoint"
-        raise EventlogError(f"cannot open a zenoh session on {where}: {e}") from None
+        raise EventlogError(f"cannot open a zenoh session on {where}: {_first_line(e)}") from None
+
+
+@dataclass(frozen=True)
+class ZenohArgs:
+    """The zenoh options of a verb that opens a session (``-c``, ``-m``, ``-l``, ``-e``, multicast scouting)."""
+
+    listen: list[str] = field(default_factory=list)
+    connect: list[str] = field(default_factory=list)
+    mode: str | None = None
+    config: Path | None = None
+    multicast_scouting: bool = False
+
+    def endpoints(self, *, listens: bool) -> tuple[list[str], list[str]]:
+        """(listen, connect): where told, else (without a config file) listening (``record``) or connecting
+        (``play``, ``run``) on the default loopback endpoint."""
+        if self.listen or self.connect or self.config is not None:
+            return self.listen, self.connect
+        return ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
+
+    def open(self, *, listens: bool, connect_timeout_s: float | None = None) -> zenoh.Session:
+        """The verb's zenoh session (``connect_timeout_s``: as for ``zenoh_config``)."""
+        listen, connect = self.endpoints(listens=listens)
+        return open_session(listen, connect, connect_timeout_s=connect_timeout_s, **self.options())
+
+    def options(self) -> dict[str, Any]:
+        """The ``zenoh_config`` options besides the endpoints."""
+        return {"mode": self.mode, "config_file": self.config, "multicast_scouting": self.multicast_scouting}
+
+
+def _first_line(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return text.split(" at /")[0] if " at /" in text else text
 
 
 def open_peer_session(listen: Sequence[str], connect: Sequence[str], *, listens: bool,
                       connect_timeout_s: float | None = None) -> zenoh.Session:
     """A peer where told, else listening (recorders) or connecting (publishers, players, live consumers)
-    on the default loopback endpoint (``connect_timeout_s``: as for ``open_session``)."""
-    if not listen and not connect:
-        listen, connect = ([DEFAULT_LISTEN], []) if listens else ([], [DEFAULT_LISTEN])
-    return open_session(listen, connect, connect_timeout_s=connect_timeout_s)
+    on the default loopback endpoint (``connect_timeout_s``: as for ``zenoh_config``)."""
+    return ZenohArgs(list(listen), list(connect)).open(listens=listens, connect_timeout_s=connect_timeout_s)
 
 
 def encoding_for(schema: str, message_encoding: str = JSON) -> zenoh.Encoding:
@@ -81,26 +151,35 @@ def seq_of_sample(sample: zenoh.Sample) -> int:
 
 
 class EventPublisher:
-    """Publishes events on their topics, declaring one zenoh publisher per topic.
+    """Publishes events on their topics (keys mapped by ``eventlog.bus.keys``), one zenoh publisher per topic.
 
-    Reliable and blocking under congestion, so the bus itself never drops what is put.
+    Reliable and blocking under congestion, so the bus itself never drops what is put. The last seq put on
+    each topic is announced on ``LAST_SEQ_ROOT`` every ``LAST_SEQ_PERIOD_S`` and at ``close``.
     """
 
     def __init__(self, session: zenoh.Session):
         self._session = session
         self._publishers: dict[str, zenoh.Publisher] = {}
+        self._last_seq: dict[str, int] = {}
+        self._announced_at = time.monotonic()
 
     def _publisher(self, topic: str) -> zenoh.Publisher:
         publisher = self._publishers.get(topic)
         if publisher is None:
             publisher = self._session.declare_publisher(
-                topic, congestion_control=zenoh.CongestionControl.BLOCK, reliability=zenoh.Reliability.RELIABLE)
+                topic_to_key(topic), congestion_control=zenoh.CongestionControl.BLOCK,
+                reliability=zenoh.Reliability.RELIABLE)
             self._publishers[topic] = publisher
         return publisher
 
     def matching(self, topic: str) -> bool:
         """Whether some subscriber (a recorder, a live consumer) now receives what is put on ``topic``."""
         return self._publisher(topic).matching_status.matching
+
+    @property
+    def publishers(self) -> dict[str, zenoh.Publisher]:
+        """The zenoh publisher of each topic published so far."""
+        return self._publishers
 
     def publish(self, topic: str, event: Event) -> int:
         """Put one event in its schema's encoding, its ``seq`` attached; return the number of payload bytes sent."""
@@ -110,12 +189,26 @@ class EventPublisher:
     def publish_bytes(self, topic: str, payload: bytes, schema: str, message_encoding: str = JSON,
                       seq: int | None = None) -> int:
         """Put already encoded bytes with their schema name in the encoding and, when given, ``seq`` attached
-        (protobuf payloads do not hold it)."""
+        (protobuf payloads do not hold it); the last ``seq`` of each topic is announced."""
         attachment = None if seq is None else seq_attachment(seq)
         self._publisher(topic).put(payload, encoding=encoding_for(schema, message_encoding), attachment=attachment)
+        if seq is not None:
+            self._last_seq[topic] = seq
+            if time.monotonic() - self._announced_at >= LAST_SEQ_PERIOD_S:
+                self.announce()
         return len(payload)
 
+    def announce(self) -> None:
+        """Put the last seq of every topic on ``LAST_SEQ_ROOT``."""
+        self._announced_at = time.monotonic()
+        for topic, seq in self._last_seq.items():
+            self._session.put(f"{LAST_SEQ_ROOT}/{topic_to_key(topic)}", str(seq).encode(),
+                              congestion_control=zenoh.CongestionControl.BLOCK)
+
     def close(self) -> None:
+        """Announce the last seqs (the end of the stream) and undeclare the publishers."""
+        self.announce()
         for publisher in self._publishers.values():
             publisher.undeclare()
         self._publishers.clear()
+        self._last_seq.clear()

@@ -10,11 +10,15 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.table import Table
 
+from eventlog.bus.session import ZenohArgs
 from eventlog.cli.console import err, out
 from eventlog.cli.options import (
+    ConfigFile,
     Connect,
     ConsumersOpt,
     Listen,
+    Mode,
+    Multicast,
     SetOpt,
     app,
     at_least,
@@ -144,6 +148,9 @@ def run(
     settings: SetOpt = None,
     listen: Listen = None,
     connect: Connect = None,
+    mode: Mode = None,
+    config: ConfigFile = None,
+    multicast_scouting: Multicast = False,
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
 ) -> None:
     """Run consumers live: subscribe to their inputs on zenoh and publish their outputs back."""
@@ -152,7 +159,7 @@ def run(
 
     specs = specs_for(consumers.split(",") if consumers else sorted(all_consumers()), parse_settings(settings or []))
     stop = stop_after(duration)
-    session = open_peer(listen, connect, listens=False)
+    session = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting).open(listens=False)
     err.print(f"running {', '.join(s.cls.name for s in specs)} (Ctrl-C to stop)")
     try:
         counts = run_live(session, specs, stop)

@@ -10,9 +10,20 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.table import Table
 
-from eventlog.bus.session import KEY_ROOT
+from eventlog.bus.session import KEY_ROOT, ZenohArgs
 from eventlog.cli.console import err, human_bytes, out
-from eventlog.cli.options import Connect, Listen, app, at_least, open_peer, stop_on_signals
+from eventlog.cli.options import (
+    CONNECT_TIMEOUT_S,
+    ConfigFile,
+    Connect,
+    Listen,
+    Mode,
+    Multicast,
+    app,
+    at_least,
+    finite,
+    stop_on_signals,
+)
 from eventlog.errors import EventlogError
 
 if TYPE_CHECKING:
@@ -25,6 +36,9 @@ def record(
     output: Annotated[Path, typer.Option("-o", "--output", help="MCAP file to write.")] = Path("session.mcap"),
     listen: Listen = None,
     connect: Connect = None,
+    mode: Mode = None,
+    config: ConfigFile = None,
+    multicast_scouting: Multicast = False,
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
     scenario: Annotated[str | None, typer.Option(help="Run simulated producers: teach or laser.")] = None,
@@ -40,23 +54,26 @@ def record(
 
     With --scenario, simulated producers publish the experiment over zenoh into the recorder.
     """
+    from eventlog.bus.keys import check_keyexpr
     from eventlog.bus.recorder import Recorder
     from eventlog.files.output import check_output
 
     check_output(output, force=force)
+    zenoh_args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting)
+    keyexprs = [check_keyexpr(k) for k in keyexprs or [KEY_ROOT]]
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
     if scenario is not None:
         from eventlog.runtime.scenarios import ScenarioArgs, parse_start_time
 
         given = {"trials": trials, "buttons": buttons, "users": users}
         start_ns = None if start_time is None else parse_start_time(start_time)
-        record_scenario(ScenarioArgs.from_options(scenario, seed, given, start_ns), output, realtime)
+        record_scenario(ScenarioArgs.from_options(scenario, seed, given, start_ns), output, realtime, zenoh_args)
         return
     if start_time is not None:
         raise EventlogError("--start-time needs --scenario (a recording of the bus keeps its publishers' stamps)")
     stop = stop_on_signals()
-    session = open_peer(listen, connect, listens=True)
-    recorder = Recorder(session, output, keyexprs or [KEY_ROOT], on_stop=stop.set)
+    session = zenoh_args.open(listens=True)
+    recorder = Recorder(session, output, keyexprs, on_stop=stop.set)
     err.print(f"recording {', '.join(keyexprs or [KEY_ROOT])} into {output} (Ctrl-C to stop)")
     stop.wait(duration)
     try:
@@ -66,16 +83,20 @@ def record(
         print_recording(output, recorder.stats, recorder.stopped())
 
 
-def record_scenario(options: ScenarioArgs, output: Path, realtime: bool) -> None:
-    """Run a scenario's producers into a recorder and print what was recorded."""
+def record_scenario(options: ScenarioArgs, output: Path, realtime: bool, zenoh_args: ZenohArgs) -> None:
+    """Run a scenario's producers into a recorder and print what was recorded; the producers' session
+    listens and connects where told, so other subscribers see the experiment too."""
     from eventlog.runtime.recording import record_session
     from eventlog.runtime.scenarios import scenario_events
 
     options.check()
+    where = f", published on {', '.join(zenoh_args.listen + zenoh_args.connect)}" if \
+        zenoh_args.listen or zenoh_args.connect else ""
     err.print(f"recording scenario {options.scenario} (seed {options.seed}, starting "
-              f"{options.metadata()['start_time']}) into {output}")
+              f"{options.metadata()['start_time']}) into {output}{where}")
     report = record_session(scenario_events(options), output, scenario=options.scenario, seed=options.seed,
-                            extra=options.metadata(), realtime=realtime)
+                            extra=options.metadata(), realtime=realtime, zenoh_args=zenoh_args,
+                            stop=stop_on_signals())
     print_recording(output, report.recorded)
     err.print(f"{report.simulated_s:.1f} simulated s in {report.wall_s:.1f} s wall")
     if report.producer_error:
@@ -103,23 +124,62 @@ def play(
     topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics.")] = None,
     loop: Annotated[bool, typer.Option("--loop", help="Start again at the end.")] = False,
     start: Annotated[float, typer.Option(help="Skip this many seconds from the start.")] = 0.0,
+    playback_duration: Annotated[float | None, typer.Option(help="Play only this many log seconds.")] = None,
+    delay: Annotated[float, typer.Option(help="Wait this many seconds before playing.")] = 0.0,
+    clock: Annotated[float, typer.Option(help="Publish the log time on _eventlog/player/clock this many times "
+                                                "a second (0: no clock).")] = 0.0,
+    remap: Annotated[list[str] | None, typer.Option("--remap", help="FROM:TO topic rename (repeatable).")] = None,
+    start_paused: Annotated[bool, typer.Option("--start-paused", help="Wait for resume (a query on "
+                                               "_eventlog/player/resume, or space) before playing.")] = False,
     listen: Listen = None,
     connect: Connect = None,
+    mode: Mode = None,
+    config: ConfigFile = None,
+    multicast_scouting: Multicast = False,
 ) -> None:
-    """Publish a log back onto zenoh with its recorded timing (like ``ros2 bag play``)."""
-    from eventlog.bus.player import play as play_log
+    """Publish a log back onto zenoh with its recorded timing (like ``ros2 bag play``).
+
+    While playing, zenoh queries on _eventlog/player/{pause,resume,step,seek,rate,status} control it
+    (seek and rate take the number as payload); on a terminal: space pauses, s steps, + and - change the rate.
+    """
+    from eventlog.bus.player import Player, PlayOptions
+    from eventlog.cli.play_keys import keyboard_controls
     from eventlog.files.reader import LogReader
 
-    at_least("--rate", rate, 0)
-    at_least("--start", start, 0)
-    LogReader(file).close()
+    at_least("--rate", finite("--rate", rate), 0)
+    at_least("--start", finite("--start", start), 0)
+    at_least("--delay", finite("--delay", delay), 0)
+    at_least("--clock", finite("--clock", clock), 0)
+    if playback_duration is not None:
+        at_least("--playback-duration", finite("--playback-duration", playback_duration), 0)
+    options = PlayOptions(rate=rate, topics=topics, start_s=start, duration_s=playback_duration, delay_s=delay,
+                          loop=loop, remap=parse_remap(remap or []), start_paused=start_paused, clock_hz=clock)
+    zenoh_args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting)
     stop = stop_on_signals()
-    session = open_peer(listen, connect, listens=False)
+    LogReader(file).close()  # a bad file is refused before the bus is tried
+    session = zenoh_args.open(listens=False, connect_timeout_s=CONNECT_TIMEOUT_S)
     try:
-        sent = play_log(file, session, rate=rate, topics=topics, start_s=start, loop=loop, stop=stop)
+        player = Player(file, session, options, stop=stop, on_warning=lambda m: err.print(f"warning: {m}"))
+        for topic in sorted(set(topics or []) - set(player.topics)):
+            err.print(f"warning: {file} has no topic {topic}")
+        with keyboard_controls(player, err):
+            sent = player.run()
     finally:
         session.close()
     err.print(f"published {sent} messages from {file}")
+
+
+def parse_remap(values: list[str]) -> dict[str, str]:
+    """``FROM:TO`` pairs (split at the last colon), one-line errors for malformed ones."""
+    remap: dict[str, str] = {}
+    for value in values:
+        source, sep, target = value.rpartition(":")
+        if not sep or not source or not target:
+            raise EventlogError(f"--remap takes FROM:TO, not {value!r}")
+        if source in remap:
+            raise EventlogError(f"--remap renames {source} twice")
+        remap[source] = target
+    return remap
 
 
 @app.command()
@@ -144,7 +204,8 @@ def info(
     for column in ("topic", "schema", "encoding", "messages", "rate Hz", "losses"):
         table.add_column(column, justify="right" if column in ("messages", "rate Hz") else "left")
     for t in d["topics"]:
-        losses = ", ".join(f"{k} {v}" for k, v in t["losses"].items())
+        losses = ", ".join([*(f"{k} {v}" for k, v in t["losses"].items()),
+                            *(["tail unknown"] if t.get("tail_known") is False and t["messages"] else [])])
         schema = (t["schema"] or "(none)") + (f" (plugin {t['plugin']})" if t["plugin"] else "")
         table.add_row(t["topic"], schema, f"{t['message_encoding']}/{t['schema_encoding'] or '-'}",
                       str(t["messages"]), "" if t["rate_hz"] is None else f"{t['rate_hz']:.1f}", losses)

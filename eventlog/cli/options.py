@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import signal
 import threading
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -16,8 +17,14 @@ from eventlog.errors import EventlogError
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Record, replay, diff and view robot grasping experiments.")
 
-Listen = Annotated[list[str] | None, typer.Option("--listen", help="zenoh endpoint to listen on (repeatable).")]
-Connect = Annotated[list[str] | None, typer.Option("--connect", help="zenoh endpoint to connect to (repeatable).")]
+Listen = Annotated[list[str] | None, typer.Option("-l", "--listen", help="zenoh endpoint to listen on (repeatable).")]
+Connect = Annotated[list[str] | None, typer.Option("-e", "--connect",
+                                                  help="zenoh endpoint to connect to (repeatable).")]
+Mode = Annotated[str | None, typer.Option("-m", "--mode", help="zenoh mode: peer (default), client or router.")]
+ConfigFile = Annotated[Path | None, typer.Option("-c", "--config", help="zenoh configuration file (JSON5); "
+                                                   "--mode, --listen and --connect override it.")]
+Multicast = Annotated[bool, typer.Option("--multicast-scouting/--no-multicast-scouting",
+                                         help="zenoh multicast scouting (off by default).")]
 ConsumersOpt = Annotated[str | None, typer.Option("--consumers", help="Comma-separated consumer names "
                                                     "(default: all that the input feeds).")]
 SetOpt = Annotated[list[str] | None, typer.Option("--set", help="consumer.param=value (repeatable).")]
@@ -61,10 +68,11 @@ def stop_after(duration: float | None) -> threading.Event:
     return stop
 
 
-def finite(name: str, value: float) -> None:
-    """Refuse NaN and infinite values with a one-line error."""
+def finite(name: str, value: float) -> float:
+    """Refuse NaN and infinite values with a one-line error; return the value."""
     if not math.isfinite(value):
         raise EventlogError(f"{name} must be a finite number, not {value}")
+    return value
 
 
 def port_number(name: str, port: int) -> None:

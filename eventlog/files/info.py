@@ -39,6 +39,8 @@ def describe(path: str | Path) -> dict[str, Any]:
             topics.append({"topic": topic, "schema": recording[topic].get("schema", ""), "schema_encoding": "",
                            "message_encoding": "", "messages": 0, "rate_hz": None, "losses": losses[topic],
                            "plugin": ""})
+        for t in topics:  # whether losses at the end can be known: only when the publisher announced its last seq
+            t["tail_known"] = recording.get(t["topic"], {}).get("tail_known") if t["topic"] in recording else None
         topics.sort(key=lambda t: t["topic"])
         return {
             "path": str(path),

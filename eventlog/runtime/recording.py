@@ -17,7 +17,7 @@ from pathlib import Path
 import zenoh
 
 from eventlog.bus.recorder import PROGRESS_KEY, Recorder, TopicStats
-from eventlog.bus.session import EventPublisher, free_endpoint, open_session
+from eventlog.bus.session import EventPublisher, ZenohArgs, free_endpoint, open_session
 from eventlog.errors import EventlogError
 from schemas import Event
 
@@ -66,6 +66,8 @@ class SessionReport:
     published: dict[str, int] = field(default_factory=dict)
     recorded: dict[str, TopicStats] = field(default_factory=dict)
     producer_error: str = ""
+    interrupted: bool = False
+    """Stopped by a signal before the producers were done (the file is whole up to there)."""
     wall_s: float = 0.0
     simulated_s: float = 0.0
 
@@ -76,8 +78,9 @@ class SessionReport:
 
 
 def publish(events: Iterable[tuple[str, Event]], publisher: EventPublisher, flow: FlowControl,
-            report: SessionReport, *, realtime: bool = False) -> None:
-    """Put every event on the bus, paced by ``flow`` or by the simulated clock; return when all are taken."""
+            report: SessionReport, *, realtime: bool = False, stop: threading.Event | None = None) -> None:
+    """Put every event on the bus, paced by ``flow`` or by the simulated clock; return when all are taken
+    (or, once ``stop`` is set, when those sent so far are)."""
     sent = 0
     start_wall = time.monotonic()
     first_ns = None
@@ -85,12 +88,16 @@ def publish(events: Iterable[tuple[str, Event]], publisher: EventPublisher, flow
         for topic, event in events:
             if flow.recorder_stopped.is_set():
                 break
+            if stop is not None and stop.is_set():
+                report.interrupted = True
+                break
             stamp = event.header.stamp_ns
             first_ns = stamp if first_ns is None else first_ns
             if realtime:
                 delay = (stamp - first_ns) / 1e9 - (time.monotonic() - start_wall)
-                if delay > 0:
-                    time.sleep(delay)
+                if delay > 0 and (stop.wait(delay) if stop is not None else time.sleep(delay)):
+                    report.interrupted = True
+                    break
             publisher.publish(topic, event)
             report.published[topic] = report.published.get(topic, 0) + 1
             report.simulated_s = (stamp - first_ns) / 1e9
@@ -116,11 +123,17 @@ def wait_until_connected(session: zenoh.Session) -> None:
 
 
 def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenario: str, seed: int,
-                   extra: dict[str, object], realtime: bool = False) -> SessionReport:
-    """Record ``events``, published by a producer session into a recorder session over loopback."""
+                   extra: dict[str, object], realtime: bool = False, zenoh_args: ZenohArgs | None = None,
+                   stop: threading.Event | None = None) -> SessionReport:
+    """Record ``events``, published by a producer session into a recorder session over loopback.
+
+    The producer session also listens and connects where ``zenoh_args`` say, so other zenoh nodes see the
+    events; ``stop`` (a signal) ends the producers early and the file is finished with what was sent.
+    """
     endpoint = free_endpoint()
-    recorder_session = open_session([endpoint])
-    producer_session = open_session([], [endpoint])
+    zenoh_args = zenoh_args or ZenohArgs()
+    producer_session = open_session([endpoint, *zenoh_args.listen], zenoh_args.connect, **zenoh_args.options())
+    recorder_session = open_session([], [endpoint])
     report = SessionReport()
     started = time.monotonic()
     try:
@@ -129,7 +142,7 @@ def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenari
         publisher = EventPublisher(producer_session)
         try:
             wait_until_connected(producer_session)
-            publish(events, publisher, flow, report, realtime=realtime)
+            publish(events, publisher, flow, report, realtime=realtime, stop=stop)
         finally:
             publisher.close()
             flow.close()
