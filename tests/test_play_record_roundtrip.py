@@ -133,10 +133,10 @@ def test_record_scenario_listens_where_told_and_sigterm_finishes_the_file(tmp_pa
     process = tracked(subprocess.Popen(recorder_command("record", "--scenario", "laser", "--realtime", "-o", output,
                                                         "--listen", endpoint), cwd=ROOT, stdout=subprocess.PIPE,
                                        stderr=subprocess.PIPE, text=True))
-    line = process.stderr.readline()
-    while line and not line.startswith("recording scenario"):
-        line = process.stderr.readline()
-    assert endpoint in line, line
+    said = process.stderr.readline()
+    while endpoint not in said and said.count("\n") < 6:  # rich wraps the long line
+        said += process.stderr.readline()
+    assert "recording scenario laser" in said and f"published on {endpoint}" in " ".join(said.split()), said
     received: list[str] = []
     session = open_session([], [endpoint])
     subscriber = session.declare_subscriber("eventlog/**", lambda s: received.append(str(s.key_expr)))
