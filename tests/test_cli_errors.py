@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -43,17 +44,20 @@ def inputs(tmp_path: Path) -> dict[str, Path]:
     (tmp_path / "cut.mcap").write_bytes(data[:len(data) // 3])
     (tmp_path / "notes.mcap").write_text("these are my notes, not a log\n")
     (tmp_path / "lfs.mcap").write_text(LFS_POINTER)
+    os.mkfifo(tmp_path / "pipe.mcap")
     with LogWriter(tmp_path / "bad-payload.mcap") as writer:
         writer.write(topics.LASER_SAMPLE, laser(0, 5))
         writer.write_bytes(writer.channel(topics.LASER_SAMPLE, LaserSample.__schema__),
                            b'{"header":{"seq":1,"stamp_ns":6},"pan_rad":"left"}', 6, 6, 1)
     return {"good": good, "missing": tmp_path / "missing.mcap", "cut": tmp_path / "cut.mcap",
-            "not mcap": tmp_path / "notes.mcap", "lfs": tmp_path / "lfs.mcap",
+            "not mcap": tmp_path / "notes.mcap", "lfs": tmp_path / "lfs.mcap", "fifo": tmp_path / "pipe.mcap",
             "bad payload": tmp_path / "bad-payload.mcap"}
 
 
-@pytest.mark.parametrize("kind, reason", [("missing", "no such file"), ("not mcap", "not an MCAP file"),
-                                          ("lfs", "not an MCAP file but a Git LFS pointer")])
+@pytest.mark.timeout(60)  # a FIFO opened for reading blocks until a writer comes: it must be refused first
+@pytest.mark.parametrize("kind, reason", [
+    ("missing", "no such file"), ("not mcap", "not an MCAP file"), ("lfs", "not an MCAP file but a Git LFS pointer"),
+    ("fifo", "is a FIFO (named pipe), not an MCAP file (eventlog reads regular files only)")])
 @pytest.mark.parametrize("verb", ["info", "info --json", "recover", "play", "replay", "diff", "view"])
 def test_a_file_that_is_not_a_log_is_refused_by_every_reading_verb(cli, inputs, tmp_path, verb, kind, reason) -> None:
     result = _run(cli, tmp_path, inputs["good"], verb, inputs[kind])
@@ -96,3 +100,39 @@ def test_the_installed_command_fails_in_one_line_too(inputs) -> None:
     assert result.returncode == 2 and result.stdout == ""
     assert result.stderr == (f"eventlog: {inputs['lfs']}: not an MCAP file but a Git LFS pointer "
                              "(fetch it with `git lfs pull`)\n")
+
+
+def _aliases(good: Path, folder: Path, name: str = "out.mcap") -> dict[str, Path]:
+    """The input itself, and ``folder/name`` as a symlink to it and as a hard link (the same inode)."""
+    (folder / f"link-{name}").symlink_to(good)
+    os.link(good, folder / f"hard-{name}")
+    return {"same path": good, "symlink": folder / f"link-{name}", "hard link": folder / f"hard-{name}"}
+
+
+def _refused_and_kept(result, output: Path, good: Path, before: bytes) -> None:
+    error = result.one_line_error()
+    assert error.startswith(f"eventlog: {output}: is also an input") and error.endswith("; give another output")
+    assert good.read_bytes() == before and os.path.samefile(output, good)
+
+
+@pytest.mark.parametrize("alias", ["same path", "symlink", "hard link"])
+@pytest.mark.parametrize("verb", ["recover", "replay", "view", "diff --report", "train finddd"])
+def test_no_verb_writes_over_one_of_its_inputs(cli, inputs, tmp_path, verb, alias) -> None:
+    good = inputs["good"]
+    before = good.read_bytes()
+    output = _aliases(good, tmp_path)[alias]
+    command = {"recover": ["recover", good], "replay": ["replay", good], "view": ["view", good],
+               "diff --report": ["diff", good, good, "--report", "junit"], "train finddd": ["train", "finddd", good]}
+    _refused_and_kept(cli(*command[verb], "-o", output, "--force"), output, good, before)
+
+
+@pytest.mark.parametrize("alias", ["symlink", "hard link"])
+def test_export_writes_no_table_over_its_input(cli, inputs, tmp_path, alias) -> None:
+    good = inputs["good"]
+    before = good.read_bytes()
+    folder = tmp_path / "tables"
+    folder.mkdir()
+    table = _aliases(good, folder, "eventlog.laser.sample.parquet")[alias]
+    table.rename(folder / "eventlog.laser.sample.parquet")
+    output = folder / "eventlog.laser.sample.parquet"
+    _refused_and_kept(cli("export", good, "-o", folder, "--force"), output, good, before)

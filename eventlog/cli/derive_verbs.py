@@ -56,7 +56,7 @@ def replay(
     topics, messages = check_inputs_agree(inputs)
     outputs = output_paths(inputs, output)
     specs = _specs(topics, consumers, settings or [])
-    tasks = [_task(i, o, specs, "", force) for i, o in zip(inputs, outputs)]
+    tasks = [_task(i, o, specs, "", force, inputs) for i, o in zip(inputs, outputs)]
     with event_progress(messages, "replay") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
     for o in outcomes:
@@ -95,7 +95,8 @@ def sweep(
         specs = _specs(topics, consumers, [*(settings or []), *point])
         directory = output / point_name(point)
         directory.mkdir(parents=True, exist_ok=True)
-        tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force) for i in inputs]
+        tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force, inputs)
+                  for i in inputs]
     with event_progress(messages * len(points), "sweep") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
     report = summary(points, outcomes)
@@ -115,11 +116,12 @@ def _specs(topics: set[str], consumers: str | None, settings: list[str]) -> tupl
     return tuple(specs_for(consumers.split(",") if consumers else None, parse_settings(settings), topics))
 
 
-def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool) -> ReplayTask:
+def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool,
+          inputs: list[Path]) -> ReplayTask:
     from eventlog.files.output import check_output
     from eventlog.runtime.batch import ReplayTask
 
-    check_output(output, force=force)
+    check_output(output, force=force, inputs=inputs)
     return ReplayTask(input_path, output, specs, label, force)
 
 
@@ -193,13 +195,13 @@ def diff(
     if report_kind is not None and report_kind not in REPORTS:
         raise EventlogError(f"--report must be one of {', '.join(REPORTS)}, not {report_kind!r}")
     if report_file is not None:
-        check_output(report_file, force=force)
+        check_output(report_file, force=force, inputs=[a, b])
     diffs = diff_logs(a, b, topics=topics, tolerance=Tolerance(rtol=rtol, atol=atol))
     if topics and not diffs:
         raise EventlogError(f"no topic of {a} or {b} matches {', '.join(topics)}")
     report = to_json(diffs)
     if report_kind is not None and report_file is not None:
-        with atomic_output(report_file, force=force) as tmp:
+        with atomic_output(report_file, force=force, inputs=[a, b]) as tmp:
             tmp.write_bytes(render(report_kind, report, str(a), str(b)))
     if as_json:
         out.print_json(json.dumps(report))

@@ -33,9 +33,10 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
     from consumers.teach.finddd import FindddParams
     from consumers.teach.lapel_model import LapelSample, ModelError, decode_lapel_model, model_sha256, train_lapel_model
     from consumers.teach.training import TRAINING_TOPICS, LabelParams, training_samples
-    from eventlog.files.output import atomic_output
+    from eventlog.files.output import atomic_output, check_output
     from eventlog.files.reader import LogReader
 
+    check_output(output, force=force, inputs=recordings)  # before the training, not after it
     try:
         labels = msgspec.convert({"raise_m": raise_mm / 1000.0, "front_m": front_mm / 1000.0, "pixels": pixels,
                                   "seed": seed}, LabelParams)
@@ -55,7 +56,7 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
         data = train_lapel_model(samples, finddd, labels.describe())
     except ModelError as e:
         raise EventlogError(f"cannot train the lapel model: {e}") from None
-    with atomic_output(output, force=force) as tmp:
+    with atomic_output(output, force=force, inputs=recordings) as tmp:
         tmp.write_bytes(data)
     model = decode_lapel_model(data)
     return TrainReport(output=output, sha256=model_sha256(data), trials=model.trials, pixels=model.pixels,

@@ -181,7 +181,8 @@ def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topi
             raise EventlogError(f"{folder.parent}: no such directory")
         folder.mkdir(exist_ok=True)
         chosen = list(topics) if topics else available
-        tables = {t: _Table(check_output(folder / f"{table_name(t)}.{fmt}", force=force), fmt) for t in chosen}
+        tables = {t: _Table(check_output(folder / f"{table_name(t)}.{fmt}", force=force, inputs=[source]), fmt)
+                  for t in chosen}
         try:
             for message in reader.messages(chosen):
                 tables[message.topic].add(row_of(message, images, folder), len(message.data))

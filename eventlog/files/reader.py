@@ -8,6 +8,7 @@ JSON, and come raw (``event`` is None) when it is neither JSON nor protobuf of a
 from __future__ import annotations
 
 import io
+import stat
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -80,6 +81,7 @@ class LogReader:
     def __init__(self, path: str | Path, *, partial: bool = False):
         self.path = Path(path)
         self.partial = partial
+        _refuse_special(self.path)
         try:
             self._file = open(self.path, "rb")
         except FileNotFoundError:
@@ -277,6 +279,21 @@ class LogReader:
         for m in self.messages(topics, **filters):
             if isinstance(m.event, Event):
                 yield m.topic, m.event
+
+
+_SPECIAL = ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+            (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def _refuse_special(path: Path) -> None:
+    """Refuse at once what is not a regular file: opening a FIFO would block until a writer comes."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return  # open() says why in its own words
+    for test, kind in _SPECIAL:
+        if test(mode):
+            raise EventlogError(f"{path}: is {kind}, not an MCAP file (eventlog reads regular files only)")
 
 
 def _file_size(f: io.BufferedReader) -> int:

@@ -22,7 +22,7 @@ class Recovered:
 
 def recover(source: str | Path, output: str | Path, *, force: bool = False) -> Recovered:
     """Copy every readable message, channel, schema, metadata and attachment of ``source`` to ``output``."""
-    with LogReader(source, partial=True) as reader, atomic_output(output, force=force) as tmp:
+    with LogReader(source, partial=True) as reader, atomic_output(output, force=force, inputs=[source]) as tmp:
         writer = LogWriter(tmp)
         count = 0
         topics = set()

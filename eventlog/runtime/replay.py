@@ -70,7 +70,8 @@ def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *
         schemas = _topic_schemas(reader)
         events_in = events_out = 0
         first = last = None
-        with atomic_output(output, force=force) as tmp, LogWriter(tmp) as writer, consumer_errors():
+        with (atomic_output(output, force=force, inputs=[input_path]) as tmp, LogWriter(tmp) as writer,
+              consumer_errors()):
             writer.metadata(PROVENANCE, provenance(input_path, specs))
             for topic, schema in sorted(graph.output_schemas.items()):
                 writer.channel(topic, schema.__schema__)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from eventlog.cli.progress import event_progress
 from eventlog.errors import EventlogError
-from eventlog.files.output import atomic_output
+from eventlog.files.output import atomic_output, check_output
 from eventlog.files.reader import LogMessage, LogReader
 from eventlog.view import text
 from eventlog.view.drawing import Drawer, recording, selected
@@ -54,8 +54,7 @@ def convert(paths: Sequence[str | Path], output: str | Path, topics: Sequence[st
     if not files:
         raise EventlogError("no input file given")
     stats = ViewStats(output=Path(output), files=files)
-    if any(f.resolve() == stats.output.resolve() for f in files):
-        raise EventlogError(f"{output}: is also an input; give another output")
+    check_output(output, force=force, inputs=files)
     with ExitStack() as stack:
         readers = [stack.enter_context(LogReader(f, partial=True)) for f in files]
         selections = [_select(r, topics) for r in readers]
