@@ -13,6 +13,7 @@ from typing import Any
 import zenoh
 
 from eventlog.bus.keys import CONTROL_ROOT, topic_to_key
+from eventlog.bus.security import Security
 from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON, PROTOBUF, encode, message_encoding
 from eventlog.files.protobuf import seq_attachment, seq_of
@@ -45,12 +46,12 @@ MODES = ("peer", "client", "router")
 
 def zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), *, mode: str | None = None,
                  config_file: str | Path | None = None, multicast_scouting: bool = False,
-                 connect_timeout_s: float | None = None) -> zenoh.Config:
+                 connect_timeout_s: float | None = None, security: Security | None = None) -> zenoh.Config:
     """A zenoh configuration as zenoh's own tools build it: a JSON5 file if given, then the mode and endpoints
     given override it. Multicast scouting is off unless asked for; gossip scouting is off without a file.
 
     With ``connect_timeout_s``, opening fails when none of ``connect`` answers within that time (instead of
-    retrying in the background)."""
+    retrying in the background). ``security`` adds TLS certificates and user/password authentication."""
     if config_file is not None:
         try:
             config = zenoh.Config.from_file(str(config_file))
@@ -74,6 +75,8 @@ def zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), *, mod
     if connect_timeout_s is not None and connect:
         config.insert_json5("connect/exit_on_failure", "true")
         config.insert_json5("connect/timeout_ms", str(round(connect_timeout_s * 1000)))
+    if security is not None:
+        security.apply(config)
     return config
 
 
@@ -100,6 +103,7 @@ class ZenohArgs:
     mode: str | None = None
     config: Path | None = None
     multicast_scouting: bool = False
+    security: Security | None = None
 
     def endpoints(self, *, listens: bool) -> tuple[list[str], list[str]]:
         """(listen, connect): where told, else (without a config file) listening (``record``) or connecting
@@ -115,7 +119,8 @@ class ZenohArgs:
 
     def options(self) -> dict[str, Any]:
         """The ``zenoh_config`` options besides the endpoints."""
-        return {"mode": self.mode, "config_file": self.config, "multicast_scouting": self.multicast_scouting}
+        return {"mode": self.mode, "config_file": self.config, "multicast_scouting": self.multicast_scouting,
+                "security": self.security}
 
 
 def _first_line(error: BaseException) -> str:

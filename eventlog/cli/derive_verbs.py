@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.table import Table
 
-from eventlog.bus.session import ZenohArgs
 from eventlog.cli.console import err, out
 from eventlog.cli.options import (
     ConfigFile,
@@ -24,6 +23,7 @@ from eventlog.cli.options import (
     at_least,
     open_peer,
     port_number,
+    session_args,
     stop_after,
 )
 from eventlog.errors import EventlogError
@@ -161,7 +161,7 @@ def run(
 
     specs = specs_for(consumers.split(",") if consumers else sorted(all_consumers()), parse_settings(settings or []))
     stop = stop_after(duration)
-    session = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting).open(listens=False)
+    session = session_args(listen, connect, mode, config, multicast_scouting).open(listens=False)
     err.print(f"running {', '.join(s.cls.name for s in specs)} (Ctrl-C to stop)")
     try:
         counts = run_live(session, specs, stop)

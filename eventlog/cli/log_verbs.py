@@ -22,6 +22,7 @@ from eventlog.cli.options import (
     app,
     at_least,
     finite,
+    session_args,
     stop_on_signals,
 )
 from eventlog.errors import EventlogError
@@ -59,7 +60,7 @@ def record(
     from eventlog.files.output import check_output
 
     check_output(output, force=force)
-    zenoh_args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting)
+    zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
     keyexprs = [check_keyexpr(k) for k in keyexprs or [KEY_ROOT]]
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
     if scenario is not None:
@@ -154,7 +155,7 @@ def play(
         at_least("--playback-duration", finite("--playback-duration", playback_duration), 0)
     options = PlayOptions(rate=rate, topics=topics, start_s=start, duration_s=playback_duration, delay_s=delay,
                           loop=loop, remap=parse_remap(remap or []), start_paused=start_paused, clock_hz=clock)
-    zenoh_args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting)
+    zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
     stop = stop_on_signals()
     LogReader(file).close()  # a bad file is refused before the bus is tried
     session = zenoh_args.open(listens=False, connect_timeout_s=CONNECT_TIMEOUT_S)

@@ -11,7 +11,9 @@ from typing import Annotated
 import typer
 import zenoh
 
-from eventlog.bus.session import open_peer_session
+from eventlog.bus.security import Security, exposure_warning
+from eventlog.bus.session import ZenohArgs
+from eventlog.cli.console import err
 from eventlog.errors import EventlogError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -34,12 +36,45 @@ CONNECT_TIMEOUT_S = 3.0
 """How long a watching verb (``view --live``, ``bridge``) waits for its ``--connect`` endpoint to answer."""
 
 
+_security = Security()
+"""The links' security, from the options before the verb (``eventlog --tls-ca ... record``)."""
+
+
+@app.callback()
+def security_options(
+    tls_ca: Annotated[Path | None, typer.Option("--tls-ca", help="CA certificate (PEM) peers must chain to.")] = None,
+    tls_cert: Annotated[Path | None, typer.Option("--tls-cert", help="This process's certificate (PEM) for "
+                                                  "tls/ endpoints.")] = None,
+    tls_key: Annotated[Path | None, typer.Option("--tls-key", help="The private key (PEM) of --tls-cert.")] = None,
+    mtls: Annotated[bool, typer.Option("--mtls", help="Mutual TLS: both sides present certificates.")] = False,
+    user: Annotated[str | None, typer.Option("--user", help="zenoh user name to authenticate with.")] = None,
+    password: Annotated[str | None, typer.Option("--password", envvar="EVENTLOG_PASSWORD",
+                                                 help="Its password (or EVENTLOG_PASSWORD).")] = None,
+    credentials: Annotated[Path | None, typer.Option("--credentials", help="user:password lines a listening "
+                                                     "process accepts.")] = None,
+) -> None:
+    """Record, replay, diff and view robot grasping experiments."""
+    global _security
+    _security = Security(tls_ca, tls_cert, tls_key, mtls, user, password, credentials)
+    _security.check()
+
+
+def session_args(listen: list[str] | None, connect: list[str] | None, mode: str | None = None,
+               config: Path | None = None, multicast_scouting: bool = False) -> ZenohArgs:
+    """A verb's zenoh options with the links' security; warns when it would listen beyond loopback unsecured."""
+    args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting, _security)
+    warning = exposure_warning(args.listen, _security)
+    if warning:
+        err.print(f"eventlog: warning: {warning}")
+    return args
+
+
 def open_peer(listen: list[str] | None, connect: list[str] | None, *, listens: bool,
               must_connect: bool = False) -> zenoh.Session:
     """The verb's zenoh peer: where told, else listening (``record``) or connecting (``play``, ``run``)
     on the default loopback endpoint. ``must_connect``: a one-line error when nothing answers on ``connect``."""
-    return open_peer_session(listen or [], connect or [], listens=listens,
-                             connect_timeout_s=CONNECT_TIMEOUT_S if must_connect else None)
+    return session_args(listen, connect).open(listens=listens,
+                                            connect_timeout_s=CONNECT_TIMEOUT_S if must_connect else None)
 
 
 def at_least(name: str, value: float, minimum: float) -> None:
