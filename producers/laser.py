@@ -2,8 +2,15 @@
 
 Model (figures: Shintani et al. 2021, Sec. 2.2 and /work/shared/sensor-facts.md):
 
-- ~100 Hz readings of (pan, tilt, range); range quantised to the 5 mm resolution ("a resolution of
-  approximately 5 mm for approximately 5 m ahead") on top of Gaussian range noise ``RANGE_SIGMA``;
+- ~100 Hz readings of (pan, tilt, range). The paper gives the measured point "a resolution of
+  approximately 5 mm for approximately 5 m ahead" from the pan and tilt angles and the beam length.
+  We read it as 1 mrad in angle (``ANGLE_STEP``) and 0.1% in range, both scaling with the distance:
+  about 1.3 mm either way at the scene's 1.3 m (``range_step``); Gaussian range noise of
+  ``RANGE_SIGMA_STEPS`` resolution steps comes before the quantisation;
+- the pan-tilt unit (``actuate``): the beam goes where the unit really points (commanded plus a
+  per-trial error of ``REPEATABILITY_STEPS`` and a reading-to-reading jitter, our assumptions: the
+  paper names no actuator), the reading reports the angles to the encoder step, so a point is off
+  by up to half a step (about 0.7 mm at 1.3 m) plus the repeatability;
 - the beam is a thin cone (``DIVERGENCE`` half-angle) traced as a centre ray and ``SPOT_RAYS`` rays
   round its rim; when the spot straddles a silhouette edge (its rays' ranges differ by more than
   ``MIXED_GAP``), the reading is, with ``MIXED_RATE``, a mixed pixel: a range between the near and
@@ -27,9 +34,17 @@ from schemas.conventions.laser import ray_direction
 FRAME_ID = "laser"
 RATE_HZ = 100.0
 RANGE_RESOLUTION = 0.005
-"""m (Shintani et al. 2021, Sec. 2.2)."""
-RANGE_SIGMA = 0.002
-"""Gaussian range noise before quantisation, m."""
+"""m at ``RESOLUTION_RANGE`` (Shintani et al. 2021, Sec. 2.2)."""
+RESOLUTION_RANGE = 5.0
+"""m: the range the resolution is stated for; the resolution scales with the range."""
+RANGE_SIGMA_STEPS = 0.5
+"""Gaussian range noise before quantisation, in resolution steps at the range."""
+ANGLE_STEP = RANGE_RESOLUTION / RESOLUTION_RANGE
+"""Pan and tilt step the unit reports, rad: 5 mm at 5 m (Shintani et al. 2021, Sec. 2.2), 1 mrad."""
+REPEATABILITY_STEPS = 1.0
+"""Standard deviation of the unit's pointing error per axis and trial, in encoder steps (our assumption)."""
+JITTER_STEPS = 0.25
+"""Standard deviation of the pointing error from reading to reading, in encoder steps (our assumption)."""
 MAX_RANGE = 6.0
 DIVERGENCE = 0.0015
 """Beam half-angle, rad: a spot of about 4 mm across at 1.3 m."""
@@ -101,8 +116,9 @@ def read(client_id: int, origin: np.ndarray, rotation: np.ndarray, pan: np.ndarr
     straddling = (centre > 0) & (far_r - near_r > MIXED_GAP)
     mixed = straddling & (rng.random(len(beams)) < MIXED_RATE)
     blend = near_r + rng.random(len(beams)) * (far_r - near_r)
-    measured = np.where(mixed, blend, centre) + rng.normal(0.0, RANGE_SIGMA, len(beams))
-    measured = np.round(measured / RANGE_RESOLUTION) * RANGE_RESOLUTION
+    step = range_step(np.where(hit[:, 0], centre, MAX_RANGE))
+    measured = np.where(mixed, blend, centre) + RANGE_SIGMA_STEPS * step * rng.standard_normal(len(beams))
+    measured = np.round(measured / step) * step
     incidence = np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", normal, beams)), 0.0, 1.0)))
     lost = (centre <= 0) | (measured >= MAX_RANGE) | (rng.random(len(beams)) < DROPOUT_RATE)
     lost |= (incidence > GRAZING_DEG) & (rng.random(len(beams)) < GRAZING_DROPOUT)
@@ -113,3 +129,22 @@ def read(client_id: int, origin: np.ndarray, rotation: np.ndarray, pan: np.ndarr
 def sample_times(start: float, duration: float) -> np.ndarray:
     """Reading times (s) at the sensor's rate over ``duration`` from ``start``."""
     return start + np.arange(int(math.floor(duration * RATE_HZ)) + 1) / RATE_HZ
+
+
+def range_step(range_m: np.ndarray) -> np.ndarray:
+    """The range resolution at ``range_m``, m: ``RANGE_RESOLUTION`` at ``RESOLUTION_RANGE``, in proportion."""
+    return RANGE_RESOLUTION * np.asarray(range_m, dtype=float) / RESOLUTION_RANGE
+
+
+def actuate(rng: np.random.Generator, pan: np.ndarray,
+            tilt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Commanded angles (rad) -> where the unit points (the beam) and what its encoders report.
+
+    Returns (actual pan, actual tilt, reported pan, reported tilt): actual = commanded + a per-trial
+    error (``REPEATABILITY_STEPS``) + reading-to-reading jitter; reported = actual to the encoder step.
+    """
+    offset = rng.normal(0.0, REPEATABILITY_STEPS * ANGLE_STEP, 2)
+    jitter = rng.normal(0.0, JITTER_STEPS * ANGLE_STEP, (2, len(pan)))
+    actual_pan, actual_tilt = pan + offset[0] + jitter[0], tilt + offset[1] + jitter[1]
+    return (actual_pan, actual_tilt, np.round(actual_pan / ANGLE_STEP) * ANGLE_STEP,
+            np.round(actual_tilt / ANGLE_STEP) * ANGLE_STEP)

@@ -20,7 +20,7 @@ from schemas.conventions.rotations import yaw_matrix
 from schemas.conventions.transforms import frame_transform, pose, vector3
 
 from . import laser
-from .laser_user import IDEAL, DragUser, plan_drag, sample_drag_user
+from .laser_user import IDEAL, DragUser, choose_mode, plan_drag, sample_drag_user
 from .scenes.laser_layout import PTU_POSITION, TABLE_CENTRE, TABLE_SIZE, place_object, ptu_yaw
 from .scenes.objects import OBJECTS, build_floor, build_scene, object_spec, resting_position
 
@@ -28,7 +28,7 @@ Output = tuple[str, Event]
 
 TRIAL_GAP = 2.0
 """Between one user's release and the next trial, s."""
-_PLACE, _USER, _DRAG, _SENSOR = range(4)
+_PLACE, _USER, _DRAG, _SENSOR, _MODE = range(5)
 
 
 def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int = 0) -> Iterator[Output]:
@@ -65,9 +65,10 @@ def _trial(
 ) -> Iterator[Output]:
     """One user's drag over one object; returns the time of its last reading, s."""
     spec = object_spec(object_id)
+    mode = choose_mode(seeded_rng(seed, _MODE, trial, user_index), user, spec)
     t0 = ns(start)
     yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="laser",
-                                   object_id=object_id, drag_mode=spec.drag_mode)
+                                   object_id=object_id, drag_mode=mode)
     yield topics.LASER_POSE, frame_transform(stamper.header(topics.LASER_POSE, t0, "world"), "world", laser.FRAME_ID,
                                              origin, rotation)
     yield topics.TRUTH_OBJECT, ObjectTruth(header=stamper.header(topics.TRUTH_OBJECT, t0, "world"), trial=trial,
@@ -75,16 +76,18 @@ def _trial(
                                            size=vector3(spec.size))
     plan = plan_drag(seeded_rng(seed, _DRAG, trial, user_index), user, spec, position, yaw, origin, rotation,
                      start + 0.2)
-    readings = laser.read(client, origin, rotation, plan.pan, plan.tilt, seeded_rng(seed, _SENSOR, trial))
+    sensor = seeded_rng(seed, _SENSOR, trial)
+    pan, tilt, reported_pan, reported_tilt = laser.actuate(sensor, plan.pan, plan.tilt)
+    readings = laser.read(client, origin, rotation, pan, tilt, sensor)
     for i, t in enumerate(plan.times):
         stamp = ns(float(t))
         if i == plan.press_index:
             yield topics.LASER_BUTTON, LaserButton(header=stamper.header(topics.LASER_BUTTON, stamp, laser.FRAME_ID),
-                                                   pressed=True, mode=spec.drag_mode)
+                                                   pressed=True, mode=mode)
         yield topics.LASER_SAMPLE, LaserSample(header=stamper.header(topics.LASER_SAMPLE, stamp, laser.FRAME_ID),
-                                               pan_rad=float(plan.pan[i]), tilt_rad=float(plan.tilt[i]),
+                                               pan_rad=float(reported_pan[i]), tilt_rad=float(reported_tilt[i]),
                                                range_m=float(readings.range_m[i]))
         if i == plan.release_index:
             yield topics.LASER_BUTTON, LaserButton(header=stamper.header(topics.LASER_BUTTON, stamp, laser.FRAME_ID),
-                                                   pressed=False, mode=spec.drag_mode)
+                                                   pressed=False, mode=mode)
     return float(plan.times[-1])

@@ -6,11 +6,18 @@ the paper's Fig. 12 and Sec. 4.2), presses the button of the drag mode, drags th
 path to its end point E at an even pace (minimum-jerk progress along the path, Flash & Hogan 1985)
 and releases. An ideal user hits the path exactly; a simulated user's spot wanders off it
 (slow drift, a few mm) and trembles with the hand (8-12 Hz).
+
+A simulated user has habits: the drag mode they reach for when they do not follow the one they
+practised on that kind of object (``choose_mode``: the paper's subjects practised right drags on A,
+C, F and left drags on G, J, K, then chose freely, Sec. 4.3.1), how large they draw the path
+(``path_scale``) and their care (a careful user is slower and steadier). Nothing here is taken
+from the paper's results.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -30,9 +37,12 @@ SETTLE_TIME = 0.3
 """Still on S before pressing, and on E before and after releasing, s."""
 
 
+Mode = Literal["right", "left"]
+
+
 @dataclass(frozen=True)
 class DragUser:
-    """How one user drags: ideal (no jitter) or with their own pace and unsteadiness."""
+    """How one user drags: ideal (no jitter, the practised mode) or with their own habits."""
 
     ideal: bool
     speed: float = 1.0
@@ -41,15 +51,31 @@ class DragUser:
     """RMS of the slow wander of the spot, rad."""
     tremor_rad: float = 0.0
     """RMS of the hand's 8-12 Hz tremor in the spot, rad."""
+    preferred: Mode = "right"
+    """The drag mode they reach for when they do not follow the practised one."""
+    habit: float = 1.0
+    """Chance that they drag an object in the mode they practised on it."""
+    path_scale: float = 1.0
+    """How large they draw a drag path about its middle (1 = as planned)."""
 
 
 IDEAL = DragUser(ideal=True)
 
 
 def sample_drag_user(rng: np.random.Generator) -> DragUser:
-    """A user with jitter: about 1.5-3 mm of drift and 0.3 mm of tremor at 1.3 m."""
-    return DragUser(ideal=False, speed=float(rng.uniform(0.7, 1.4)), drift_rad=float(rng.uniform(0.0012, 0.0025)),
-                    tremor_rad=float(rng.uniform(0.00015, 0.0003)))
+    """A user with habits and jitter: care sets about 1.5-3 mm of drift and 0.3 mm of tremor at 1.3 m."""
+    care = float(rng.uniform(0.75, 1.3))
+    return DragUser(ideal=False, speed=float(rng.uniform(0.8, 1.25) / care),
+                    drift_rad=float(rng.uniform(0.0012, 0.002) / care), tremor_rad=float(rng.uniform(0.00015, 0.0003)),
+                    preferred="right" if rng.random() < 0.5 else "left", habit=float(rng.uniform(0.5, 0.95)),
+                    path_scale=float(rng.uniform(0.85, 1.15)))
+
+
+def choose_mode(rng: np.random.Generator, user: DragUser, spec: ObjectSpec) -> Mode:
+    """The drag mode ``user`` picks for the object: the practised one, or by habit their preferred one."""
+    if user.ideal or rng.random() < user.habit:
+        return spec.drag_mode
+    return user.preferred
 
 
 @dataclass(frozen=True)
@@ -76,7 +102,9 @@ def plan_drag(
     ptu_origin: np.ndarray, ptu_rotation: np.ndarray, start: float,
 ) -> DragPlan:
     """The beam over a trial: approach S, settle, press, drag S..E, settle, release, settle."""
-    path = object_to_world(spec.drag_path, position, yaw)
+    planned = np.asarray(spec.drag_path, dtype=float)
+    middle = planned.mean(axis=0)
+    path = object_to_world(tuple(map(tuple, middle + user.path_scale * (planned - middle))), position, yaw)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     drag = max(MIN_DRAG_TIME, length / (DRAG_SPEED * user.speed))
     rest = (path[0] + np.array([0.0, 0.0, -0.5 * spec.size[2]])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator
 
@@ -10,7 +11,7 @@ import pybullet as pb
 import pytest
 
 from producers import laser
-from producers.laser_user import IDEAL, plan_drag, sample_drag_user
+from producers.laser_user import IDEAL, choose_mode, plan_drag, sample_drag_user
 from producers.scenes.objects import build_floor, build_scene, object_spec, object_to_world, resting_position
 from producers.scenes.primitives import box, build_compound
 from schemas.conventions.laser import pan_tilt_towards, point_from_sample, ray_direction
@@ -56,18 +57,38 @@ def test_points_on_a_known_face_lie_on_its_plane_within_the_noise(client: int) -
     ok = readings.range_m > 0
     points = point_from_sample(pan[ok], tilt[ok], readings.range_m[ok])
     off_plane = points[:, 0] - FACE_X
-    # Range noise plus 5 mm quantisation, seen along beams within ~15 degrees of the normal.
-    sigma = math.sqrt(laser.RANGE_SIGMA**2 + laser.RANGE_RESOLUTION**2 / 12)
-    assert abs(off_plane.mean()) < 0.0005
+    # Range noise plus quantisation to the resolution at this range (5 mm at 5 m, so about 1.2 mm here),
+    # seen along beams within ~15 degrees of the normal.
+    step = laser.range_step(readings.true_range[ok])
+    assert 0.0011 < step.min() and step.max() < 0.0014
+    sigma = math.sqrt(np.mean((laser.RANGE_SIGMA_STEPS * step) ** 2 + step**2 / 12))
+    assert abs(off_plane.mean()) < 0.0003
     assert off_plane.std() == pytest.approx(sigma, rel=0.15)
-    assert np.abs(off_plane).max() < 5 * sigma + laser.RANGE_RESOLUTION / 2
+    assert np.abs(off_plane).max() < 5 * sigma + step.max() / 2
     # Away from edges nothing is mixed; the only losses are the random dropouts.
     assert not readings.straddling.any()
     n = len(pan)
     dropouts = (~ok).sum() / n
     assert abs(dropouts - laser.DROPOUT_RATE) < 4 * math.sqrt(laser.DROPOUT_RATE * (1 - laser.DROPOUT_RATE) / n)
-    quantised = np.round(readings.range_m[ok] / laser.RANGE_RESOLUTION) * laser.RANGE_RESOLUTION
-    assert np.allclose(quantised, readings.range_m[ok])
+    quantised = np.round(readings.range_m[ok] / step) * step
+    assert np.allclose(quantised, readings.range_m[ok], rtol=0, atol=1e-12)
+
+
+def test_the_pan_tilt_unit_points_within_its_repeatability_and_reports_encoder_steps() -> None:
+    rng = np.random.default_rng(6)
+    commanded = np.linspace(-0.3, 0.3, 200)
+    offsets, spots = [], []
+    for _ in range(300):
+        pan, tilt, reported_pan, reported_tilt = laser.actuate(rng, commanded, -commanded)
+        for reported, actual in ((reported_pan, pan), (reported_tilt, tilt)):
+            assert np.allclose(np.round(reported / laser.ANGLE_STEP) * laser.ANGLE_STEP, reported)
+            assert np.abs(reported - actual).max() <= 0.5 * laser.ANGLE_STEP + 1e-12
+        offsets.append(np.mean(pan - commanded))
+        # Where the reading puts a spot 1.3 m away against where the beam really is.
+        spots.append(1.3 * np.abs(reported_pan - pan).max())
+    expected = laser.REPEATABILITY_STEPS * laser.ANGLE_STEP
+    assert np.std(offsets) == pytest.approx(expected, rel=0.15)
+    assert 0.0006 < max(spots) < 0.00066  # half an encoder step at 1.3 m: about 0.65 mm
 
 
 def test_mixed_pixels_at_the_silhouette_follow_the_model(client: int) -> None:
@@ -106,7 +127,8 @@ def test_the_ideal_drag_traces_the_objects_drag_path(object_id: str) -> None:
         build_scene(c, object_id, 0.5, 0.0, math.pi + spec.view_yaw, (0.7, 0.0), (0.6, 0.8))
         position = np.array(resting_position(object_id, 0.5, 0.0))
         origin = np.array([-0.4, 0.0, 1.0])
-        for user, tolerance in ((IDEAL, 0.006), (sample_drag_user(np.random.default_rng(3)), 0.015)):
+        steady = dataclasses.replace(sample_drag_user(np.random.default_rng(3)), path_scale=1.0)
+        for user, tolerance in ((IDEAL, 0.006), (steady, 0.015)):
             plan = plan_drag(np.random.default_rng(4), user, spec, position, math.pi + spec.view_yaw, origin, LEVEL,
                              0.0)
             readings = laser.read(c, origin, LEVEL, plan.pan, plan.tilt, np.random.default_rng(5))
@@ -117,8 +139,41 @@ def test_the_ideal_drag_traces_the_objects_drag_path(object_id: str) -> None:
             dense = np.concatenate([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
             distance = np.linalg.norm(points[:, None, :] - dense[None], axis=2).min(axis=1)
             assert np.mean(distance < tolerance) > 0.85
-            # The drag starts at S and ends at E.
-            assert np.linalg.norm(points[0] - path[0]) < 2 * tolerance
-            assert np.linalg.norm(points[-1] - path[-1]) < 2 * tolerance
+            # The drag starts at S and ends at E (a spot at the rim may slip off it: the middle of five).
+            assert np.linalg.norm(np.median(points[:5], axis=0) - path[0]) < 2 * tolerance
+            assert np.linalg.norm(np.median(points[-5:], axis=0) - path[-1]) < 2 * tolerance
     finally:
         pb.disconnect(c)
+
+
+def test_users_pick_a_mode_per_object_by_habit_and_draw_their_own_path_size() -> None:
+    spec = object_spec("C")
+    users = [sample_drag_user(np.random.default_rng(k)) for k in range(40)]
+    assert {u.preferred for u in users} == {"right", "left"}
+    assert all(0.5 <= u.habit <= 0.95 and 0.85 <= u.path_scale <= 1.15 for u in users)
+    assert all(choose_mode(np.random.default_rng(k), IDEAL, spec) == spec.drag_mode for k in range(20))
+    contrary = next(u for u in users if u.preferred != spec.drag_mode)
+    picks = [choose_mode(np.random.default_rng(k), contrary, spec) for k in range(400)]
+    share = picks.count(spec.drag_mode) / len(picks)
+    assert abs(share - contrary.habit) < 4 * math.sqrt(contrary.habit * (1 - contrary.habit) / len(picks))
+    origin = np.array([-0.4, 0.0, 1.0])
+    position = np.array(resting_position("C", 0.5, 0.0))
+    extents = []
+    for scale in (0.9, 1.1):
+        user = dataclasses.replace(IDEAL, path_scale=scale)
+        plan = plan_drag(np.random.default_rng(4), user, spec, position, math.pi, origin, LEVEL, 0.0)
+        drag = slice(plan.press_index, plan.release_index + 1)
+        extents.append(np.ptp(plan.pan[drag]) + np.ptp(plan.tilt[drag]))
+    assert extents[1] / extents[0] == pytest.approx(1.1 / 0.9, rel=0.05)
+
+
+def test_the_ideal_plan_is_smooth_and_a_users_wanders() -> None:
+    spec = object_spec("G")
+    origin = np.array([-0.4, 0.0, 1.0])
+    position = np.array(resting_position("G", 0.5, 0.0))
+
+    def roughness(user) -> float:
+        plan = plan_drag(np.random.default_rng(4), user, spec, position, math.pi, origin, LEVEL, 0.0)
+        return float(np.abs(np.diff(np.stack([plan.pan, plan.tilt]), n=2, axis=1)).mean())
+
+    assert roughness(IDEAL) < 0.2 * roughness(sample_drag_user(np.random.default_rng(3)))

@@ -9,6 +9,7 @@ import msgspec
 import numpy as np
 import pytest
 
+from producers import laser
 from producers.laser_session import laser_session
 from producers.teach import teach_session
 from schemas import (
@@ -144,22 +145,10 @@ def test_laser_session_structure(laser_events: Events) -> None:
     assert len(poses) == 6 and (poses[0].parent_frame_id, poses[0].child_frame_id) == ("world", "laser")
 
 
-def test_laser_ideal_user_has_no_jitter_and_users_do(laser_events: Events) -> None:
-    def drag_angles(trial: int) -> np.ndarray:
-        current, pressed, rows = -1, False, []
-        for _, event in laser_events:
-            if isinstance(event, TrialStart):
-                current = event.trial
-            elif isinstance(event, LaserButton) and current == trial:
-                pressed = event.pressed
-            elif isinstance(event, LaserSample) and current == trial and pressed:
-                rows.append((event.pan_rad, event.tilt_rad))
-        return np.array(rows)
-
-    def roughness(angles: np.ndarray) -> float:
-        return float(np.abs(np.diff(angles, n=2, axis=0)).mean())
-
-    assert roughness(drag_angles(2)) < 0.2 * roughness(drag_angles(3))
+def test_laser_samples_report_whole_encoder_steps(laser_events: Events) -> None:
+    angles = np.array([(e.pan_rad, e.tilt_rad) for _, e in laser_events if isinstance(e, LaserSample)])
+    steps = angles / laser.ANGLE_STEP
+    assert len(angles) > 100 and np.allclose(steps, np.round(steps), rtol=0, atol=1e-6)
 
 
 def test_laser_same_seed_same_bytes_other_seed_other_scene(laser_events: Events) -> None:
