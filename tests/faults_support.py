@@ -78,7 +78,7 @@ def laser_payload(seq: int, period_ns: int = 5_000_000) -> bytes:
 
 
 def image_payload(seq: int, data: bytes, period_ns: int = 33_333_333, width: int = 100) -> bytes:
-    """A 16UC1 RawImage of ``data`` (``2 * width`` bytes a row)."""
+    """A 16UC1 RawImage of ``data`` (``2 * width`` bytes a row), protobuf-encoded: publish it with its ``seq``."""
     return encode(RawImage(header=Header(seq=seq, stamp_ns=seq * period_ns, frame_id="kinect"), width=width,
                            height=len(data) // (2 * width), encoding="16UC1", step=2 * width, data=data))
 

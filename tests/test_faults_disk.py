@@ -48,7 +48,8 @@ def test_recorder_stops_inside_the_file_size_limit_with_a_whole_file(tmp_path: P
         deadline = time.monotonic() + DEADLINE_S
         while recorder.poll() is None and time.monotonic() < deadline:
             image = rng.integers(0, 65535, 100 * 100, dtype=np.uint16).tobytes()  # incompressible
-            publisher.publish_bytes(topics.KINECT_DEPTH, image_payload(published, image), RawImage.__schema__)
+            publisher.publish_bytes(topics.KINECT_DEPTH, image_payload(published, image), RawImage.__schema__,
+                                    "protobuf", published)
             publisher.publish_bytes(topics.LASER_SAMPLE, laser_payload(published), LaserSample.__schema__)
             published += 1
             time.sleep(0.002)

@@ -62,7 +62,8 @@ def _kill_run(tmp: Path, index: int, kill_after_s: float, image: bytes) -> KillR
             run.published[topics.LASER_SAMPLE].append(time.monotonic())
             if seq % IMAGE_EVERY == 0:
                 n = len(run.published[topics.KINECT_DEPTH])
-                publisher.publish_bytes(topics.KINECT_DEPTH, image_payload(n, image), RawImage.__schema__)
+                publisher.publish_bytes(topics.KINECT_DEPTH, image_payload(n, image), RawImage.__schema__,
+                                        "protobuf", n)
                 run.published[topics.KINECT_DEPTH].append(time.monotonic())
             seq += 1
             time.sleep(max(0.0, start + seq * LASER_PERIOD_S - time.monotonic()))

@@ -80,7 +80,7 @@ def test_flood_fills_the_bounded_queue_and_counts_drops(tmp_path: Path) -> None:
                 peak, done = [baseline], threading.Event()
                 sampler = threading.Thread(target=_sample_rss, args=(watched, peak, done))
                 sampler.start()
-            publisher.publish_bytes(topics.KINECT_DEPTH, frame, RawImage.__schema__)
+            publisher.publish_bytes(topics.KINECT_DEPTH, frame, RawImage.__schema__, "protobuf", seq)
             publisher.publish_bytes(topics.LASER_SAMPLE, laser_payload(seq), LaserSample.__schema__)
             if seq < WARM_UP:
                 time.sleep(0.03)

@@ -25,7 +25,7 @@ import numpy as np
 
 from eventlog.bench.record import depth_surface, kinect_depth
 from eventlog.bus.session import EventPublisher, open_session
-from eventlog.files.codec import encode
+from eventlog.files.codec import encode, message_encoding
 from eventlog.runtime.recording import wait_until_connected
 from producers import kinect, laser, leap
 from schemas import Header, LaserSample, LeapFrame, RawImage, topics
@@ -120,7 +120,8 @@ def publish_at_rates(publisher: EventPublisher, selected: Sequence[Stream], seco
         delay = due - time.monotonic()
         if delay > 0 and stop.wait(delay):
             break
-        publisher.publish_bytes(stream.topic, stream.payload(first_seq + sent[stream.topic]), stream.schema)
+        seq = first_seq + sent[stream.topic]
+        publisher.publish_bytes(stream.topic, stream.payload(seq), stream.schema, message_encoding(stream.schema), seq)
         sent[stream.topic] += 1
     return sent
 
