@@ -8,7 +8,7 @@ between, all on one simulated clock.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Iterator, Sequence
 
 import numpy as np
 import pybullet as pb
@@ -62,7 +62,7 @@ def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int
 def _trial(
     client: int, stamper: Stamper, seed: int, trial: int, object_id: str, position: np.ndarray, yaw: float,
     user: DragUser, user_index: int, origin: np.ndarray, rotation: np.ndarray, start: float,
-) -> Iterator[Output]:
+) -> Generator[Output, None, float]:
     """One user's drag over one object; returns the time of its last reading, s."""
     spec = object_spec(object_id)
     mode = choose_mode(seeded_rng(seed, _MODE, trial, user_index), user, spec)

@@ -10,7 +10,7 @@ closes the gripper.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 
 import numpy as np
 import pybullet as pb
@@ -67,7 +67,7 @@ def teach_session(
 def _trial(
     client: int, stamper: Stamper, seed: int, trial: int, buttons: int, frames: int, user: UserTraits,
     propose: Proposer, start: float,
-) -> Iterator[Output]:
+) -> Generator[Output, None, float]:
     """One trial's events; returns the time its last event was stamped."""
     params = sample_shirt(seeded_rng(seed, trial, _SCENE), buttons)
     surface = shirt_surface(params)
@@ -128,7 +128,8 @@ def _truth(stamper: Stamper, stamp: int, trial: int, params: ShirtParams, surfac
     )
 
 
-def _hand(stamper: Stamper, correction: Correction, rng: np.random.Generator) -> Iterator[Output]:
+def _hand(stamper: Stamper, correction: Correction,
+          rng: np.random.Generator) -> Generator[Output, None, float]:
     """The Leap frames of the user's correction and the key tap; returns the last stamp, s."""
     motion = correction.motion
     palm, direction, normal, tips = leap.measure(motion, rng)

@@ -82,7 +82,7 @@ def _enum(kind: mi.LiteralType | mi.UnionType, where: str) -> dict[str, Any]:
     members = kind.types if isinstance(kind, mi.UnionType) else (kind,)
     if not all(isinstance(m, mi.LiteralType) for m in members):
         raise TypeError(f"{where}: a union other than of Literals has no Foxglove JSON Schema")
-    values = [v for m in members for v in m.values]
+    values = [v for m in members if isinstance(m, mi.LiteralType) for v in m.values]
     types = {"string" if isinstance(v, str) else "integer" for v in values}
     if len(types) != 1:
         raise TypeError(f"{where}: a Literal mixing strings and integers has no Foxglove JSON Schema")

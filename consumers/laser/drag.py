@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import msgspec
 import numpy as np
@@ -21,7 +22,7 @@ LASER_FRAME = "laser"
 
 @dataclass
 class _OpenDrag:
-    mode: str
+    mode: Literal["right", "left"]
     start_ns: int
     readings: list[tuple[float, float, float]] = field(default_factory=list)
     samples: int = 0

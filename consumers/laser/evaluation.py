@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections import Counter, defaultdict
 from collections.abc import Iterable, Mapping, Sequence
+from typing import Literal
 
 import msgspec
 
@@ -36,7 +37,8 @@ def failure_kind(reason: str) -> str:
     return reason.split(":", 1)[0].strip()
 
 
-def summarise(population: str, outcomes: Sequence[tuple[str, bool, str]], header: Header) -> LaserEvaluation:
+def summarise(population: Literal["developer", "subjects"], outcomes: Sequence[tuple[str, bool, str]],
+              header: Header) -> LaserEvaluation:
     """The evaluation of (object_id, success, reason) outcomes, objects in first-seen order; failures are
     counted by kind."""
     paper = PAPER_DEVELOPER if population == "developer" else PAPER_SUBJECTS
@@ -72,6 +74,7 @@ class LaserEvaluationConsumer(Consumer):
     name = "laser.evaluation"
     version = "1"
     Params = EvaluationParams
+    params: EvaluationParams
     inputs = (topics.TRIAL, topics.LASER_RESULT)
     outputs = {topics.LASER_EVALUATION: LaserEvaluation}
 
@@ -91,7 +94,8 @@ class LaserEvaluationConsumer(Consumer):
         return ()
 
     def finish(self) -> Iterable[Output]:
-        populations: dict[str, list[tuple[str, bool, str]]] = {"developer": [], "subjects": []}
+        populations: dict[Literal["developer", "subjects"], list[tuple[str, bool, str]]] = {"developer": [],
+                                                                                          "subjects": []}
         seen: Counter[str] = Counter()
         for trial in sorted(self._objects):
             object_id = self._objects[trial]

@@ -26,6 +26,7 @@ class LaserGraspPose(Consumer):
     name = "laser.grasp"
     version = "1"
     Params = InstructionParams
+    params: InstructionParams
     inputs = (topics.LASER_POSE, topics.LASER_DRAG)
     outputs = {topics.LASER_GRASP: LaserGrasp}
 

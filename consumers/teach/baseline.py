@@ -35,6 +35,7 @@ class BaselineGrasp(TeachConsumer):
     name = "teach.baseline"
     version = "1"
     Params = BaselineParams
+    params: BaselineParams
     inputs = (topics.TRIAL, LAPEL_SCORES, *CAMERA_TOPICS)
     outputs = {BASELINE_GRASP: GraspPoint}
 

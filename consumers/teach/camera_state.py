@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
 from schemas import CameraCalibration, Event, FrameTransform, GraspPoint, Header, topics
@@ -51,8 +53,8 @@ class CameraState:
         assert self.intrinsics is not None and self.pose is not None
         return self.intrinsics.project(self.pose.inverse_apply(p_world))
 
-    def grasp(self, header: Header, trial: int, source: str, u: float, v: float, z: float, theta: float,
-              found: bool = True, reason: str = "") -> GraspPoint:
+    def grasp(self, header: Header, trial: int, source: Literal["baseline", "var", "user"], u: float, v: float,
+              z: float, theta: float, found: bool = True, reason: str = "") -> GraspPoint:
         """A grasp event at pixel (u, v), depth z, yaw theta, with its world position."""
         return GraspPoint(header=header, trial=trial, source=source, u=float(u), v=float(v), z=float(z),
                           theta=wrap_half_turn(theta), position=vector3(self.world(u, v, z)),

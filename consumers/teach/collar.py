@@ -31,7 +31,7 @@ def fuse_depth(frames: Sequence[np.ndarray]) -> np.ndarray:
     The frames are ordered pixel by pixel with a sorting network of whole-frame minima and maxima
     (odd-even transposition: as many rounds as frames), missing readings last."""
     ordered = [np.where(f > 0, f, np.inf).astype(np.float32) for f in frames]
-    count = sum((f < np.inf).astype(np.intp) for f in ordered)
+    count = np.asarray(np.sum([f < np.inf for f in ordered], axis=0, dtype=np.intp))
     for start in range(len(ordered)):
         for i in range(start % 2, len(ordered) - 1, 2):
             low = np.minimum(ordered[i], ordered[i + 1])

@@ -67,6 +67,7 @@ class TeachEvaluator(TeachConsumer):
     name = "teach.evaluation"
     version = "1"
     Params = EvaluationParams
+    params: EvaluationParams
     inputs = (topics.TRIAL, topics.TRUTH_SHIRT, topics.COLLAR_BOX, *CAMERA_TOPICS, LAPEL_SCORES, GRASP_FEATURES,
               BASELINE_GRASP, USER_GRASP, VAR_GRASP, VAR_MODEL, *(skipped_topic(n) for n in PREDICTING))
     outputs = {TEACH_EVALUATION: TeachEvaluation}

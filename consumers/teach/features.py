@@ -55,6 +55,7 @@ class GraspFeatureExtractor(TeachConsumer):
     name = "teach.features"
     version = "1"
     Params = FeatureParams
+    params: FeatureParams
     inputs = (LAPEL_SCORES,)
     outputs = {GRASP_FEATURES: GraspFeatures}
 

@@ -164,6 +164,7 @@ def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
         sums.append(s)
         energy = s * s if energy is None else cv2.accumulateSquare(s, energy)
     norm2 = np.zeros((rh, rw), np.float32)
+    assert energy is not None, "no bins"
     for top, left in offsets:
         norm2 += energy[top:top + rh, left:left + rw]
     inv = np.zeros_like(norm2)

@@ -35,6 +35,7 @@ class LapelScorer(TeachConsumer):
     name = "teach.lapel"
     version = "1"
     Params = LapelParams
+    params: LapelParams
     file_params = ("model",)
     inputs = (topics.TRIAL, topics.KINECT_CALIBRATION, topics.KINECT_DEPTH, topics.COLLAR_BOX)
     outputs = {LAPEL_SCORES: LapelScores}

@@ -10,14 +10,14 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Final, Literal
 
 import msgspec
 import numpy as np
 
 from .finddd import FindddParams, hemisphere_bins
 
-MODEL_KIND = "eventlog.teach.lapel-logistic"
+MODEL_KIND: Final = "eventlog.teach.lapel-logistic"
 MAX_MARGIN = 640
 """Pixels round a pixel that its descriptor may depend on: at most the Kinect's image width."""
 

@@ -75,6 +75,7 @@ class Teleoperation(TeachConsumer):
     name = "teach.teleop"
     version = "2"
     Params = TeleopParams
+    params: TeleopParams
     inputs = (topics.TRIAL, topics.LEAP_POSE, topics.LEAP_HAND, topics.LEAP_GESTURE, BASELINE_GRASP, *CAMERA_TOPICS)
     outputs = {TEACH_COMMAND: RobotCommand, USER_GRASP: GraspPoint}
 

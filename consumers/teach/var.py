@@ -129,6 +129,7 @@ class VarGrasp(TeachConsumer):
     name = "teach.var"
     version = "1"
     Params = VarParams
+    params: VarParams
     inputs = (topics.TRIAL, topics.COLLAR_BOX, GRASP_FEATURES, USER_GRASP, *CAMERA_TOPICS)
     outputs = {VAR_MODEL: VarModel, VAR_GRASP: GraspPoint}
 

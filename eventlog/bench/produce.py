@@ -33,7 +33,7 @@ def _simulated_rate(args: ScenarioArgs) -> dict[str, float]:
         last = stamp
         count += 1
     wall = time.perf_counter() - start
-    simulated = (last - first) / 1e9
+    simulated = 0.0 if first is None or last is None else (last - first) / 1e9
     return {"events": count, "simulated_s": round(simulated, 2), "wall_s": round(wall, 3),
             "simulated_s_per_wall_s": round(simulated / wall, 1)}
 

@@ -126,6 +126,7 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
     endpoint = free_endpoint()
     recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint),
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert recorder.stderr is not None  # PIPE
     try:
         recorder.stderr.readline()  # "recording ... (Ctrl-C to stop)": listening and subscribed
         session = open_session([], [endpoint])

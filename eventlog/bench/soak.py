@@ -44,6 +44,7 @@ STOP_TIMEOUT_S = 120.0
 
 def _ready(process: subprocess.Popen[str], word: str) -> None:
     """Wait for the child's ready line on stderr (``word`` first), or fail with what it said."""
+    assert process.stderr is not None, "started with stderr=PIPE"
     lines = []
     for _ in range(STARTUP_LINES):
         lines.append(process.stderr.readline())

@@ -26,5 +26,6 @@ def run(runs: int = 3) -> dict[str, Any]:
             stats = convert([recording], Path(tmp) / "teach.rrd", force=True)
             best = min(best, time.perf_counter() - start)
         replay = bench_file(recording, Path(tmp), runs)
+    assert stats is not None, "runs >= 1"
     return {"teach": {"messages": stats.messages, "rrd_bytes": stats.bytes, "view_s": round(best, 4),
                       "replay_s": replay["replay_s"], "view_vs_replay": round(best / replay["replay_s"], 3)}}

@@ -33,7 +33,7 @@ from eventlog.files.codec import JSON, PROTOBUF, decodable, decode, encode, even
 from eventlog.files.protobuf import seq_of
 from eventlog.files.size import SizeLimitReached, file_size_limit, metadata_size
 from eventlog.files.writer import LogWriter, session_metadata
-from schemas import Header, InvalidMessage, topics
+from schemas import Event, Header, InvalidMessage, topics
 
 QUEUE_BYTES = 256 * 1024 * 1024
 """Bound on the payload bytes waiting for the disk; past it samples are dropped and counted."""
@@ -349,7 +349,9 @@ class Recorder:
             return
         try:
             seq = seq_of(sample.attachment) if sample.encoding == PROTOBUF else 0
-            header = decode(sample.schema, sample.payload, sample.encoding, seq).header
+            event = decode(sample.schema, sample.payload, sample.encoding, seq)
+            assert isinstance(event, Event)  # a registered schema (checked above) decodes to its Struct
+            header = event.header
         except ValueError as e:  # msgspec.DecodeError is one
             self._write_invalid(sample, stats, str(e))
             return

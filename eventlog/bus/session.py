@@ -179,7 +179,7 @@ class EventPublisher:
 
     def matching(self, topic: str) -> bool:
         """Whether some subscriber (a recorder, a live consumer) now receives what is put on ``topic``."""
-        return self._publisher(topic).matching_status.matching
+        return self._publisher(topic).matching_status.matching  # type: ignore[attr-defined]  # stub says bool
 
     @property
     def publishers(self) -> dict[str, zenoh.Publisher]:

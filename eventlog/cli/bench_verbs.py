@@ -102,7 +102,7 @@ def bench_all(
     from eventlog.bench import print_report
     from eventlog.bench.suite import run_all
 
-    names = [c.name or c.callback.__name__ for c in bench_app.registered_commands if c.name != "all"]
+    names = [c.name or getattr(c.callback, "__name__", "") for c in bench_app.registered_commands if c.name != "all"]
     report = run_all(names, {"soak": ["--minutes", str(soak_minutes)]})
     print_report("all", report)
     if report["failed"]:

@@ -42,7 +42,8 @@ def run(seed: int, users: int, directory: Path) -> dict[str, Any]:
     """Run the experiment into ``directory``; print the table; return what went into the JSON."""
     args = ScenarioArgs("laser", seed=seed, users=users)
     run_ = record_and_replay(args, directory, "laser")
-    evaluations = {e.population: e for e in run_.results_of(topics.LASER_EVALUATION) if isinstance(e, LaserEvaluation)}
+    evaluations: dict[str, LaserEvaluation] = {e.population: e for e in run_.results_of(topics.LASER_EVALUATION)
+                                               if isinstance(e, LaserEvaluation)}
     if "developer" not in evaluations:
         raise EventlogError(f"{run_.results}: the laser evaluation consumer wrote no evaluation")
     rows = table_rows(evaluations)
@@ -86,7 +87,7 @@ def table_rows(evaluations: dict[str, LaserEvaluation]) -> list[tuple[str, ...]]
     """One row of COLUMNS per object, in the developer's order."""
     developer = {o.object_id: o for o in evaluations["developer"].objects}
     subjects = {o.object_id: o for o in evaluations["subjects"].objects} if "subjects" in evaluations else {}
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for object_id, dev in developer.items():
         user = subjects.get(object_id)
         paper_user = PAPER_SUBJECTS.get(object_id)

@@ -114,8 +114,8 @@ def print_tables(evaluation: TeachEvaluation, buttons: int) -> None:
     by_trial: dict[int, dict[str, Any]] = {}
     for row in evaluation.rows:
         by_trial.setdefault(row.trial, {})[row.source] = row
-    for trial, row in sorted(by_trial.items()):
-        base, var = row.get("baseline"), row.get("var")
+    for trial, sources in sorted(by_trial.items()):
+        base, var = sources.get("baseline"), sources.get("var")
         rows.add_row(str(trial), _error(base), _error(var),
                      f"{var.z_error_mm:.2f}" if var is not None and var.found else "-",
                      f"{var.theta_error_rad:.3f}" if var is not None and var.found else "-")

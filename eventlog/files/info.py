@@ -41,7 +41,7 @@ def describe(path: str | Path) -> dict[str, Any]:
                            "plugin": ""})
         for t in topics:  # whether losses at the end can be known: only when the publisher announced its last seq
             t["tail_known"] = recording.get(t["topic"], {}).get("tail_known") if t["topic"] in recording else None
-        topics.sort(key=lambda t: t["topic"])
+        topics.sort(key=lambda t: str(t["topic"]))
         return {
             "path": str(path),
             "size_bytes": Path(path).stat().st_size,

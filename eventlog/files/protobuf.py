@@ -27,7 +27,8 @@ NS = 1_000_000_000
 
 @dataclass(frozen=True)
 class _Conversion:
-    sdk: type
+    sdk: Any
+    """The foxglove-sdk schema class."""
     to_sdk: Callable[[Any], Any]
     from_message: Callable[[Any, Header], Event]
 

@@ -64,7 +64,10 @@ class LogContents:
     channels: dict[int, Channel] = field(default_factory=dict)
     metadata: list[Metadata] = field(default_factory=list)
     attachments: list[Attachment] = field(default_factory=list)
-    statistics: Statistics | None = None
+    statistics: Statistics = field(default_factory=lambda: Statistics(
+        message_count=0, schema_count=0, channel_count=0, attachment_count=0, metadata_count=0, chunk_count=0,
+        message_start_time=0, message_end_time=0, channel_message_counts={}))
+    """Filled in by the scan; all zero until then."""
     chunk_compression: dict[str, int] = field(default_factory=dict)
     indexed: bool = False
     cut: str = ""
@@ -144,6 +147,7 @@ class LogReader:
         contents = LogContents(indexed=self.indexed)
         if self._summary_is_complete():
             s = self.summary
+            assert s is not None and s.statistics is not None  # _summary_is_complete checked both
             contents.schemas, contents.channels, contents.statistics = dict(s.schemas), dict(s.channels), s.statistics
             for index in s.chunk_indexes:
                 contents.chunk_compression[index.compression or "none"] = (
@@ -215,6 +219,7 @@ class LogReader:
 
     def _indexed_rows(self, topics: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[_Row]:
         summary = self.summary
+        assert summary is not None  # only called for an indexed log
         channels, schemas = dict(summary.channels), dict(summary.schemas)
         candidates = [i for i in summary.chunk_indexes
                       if (start_ns is None or i.message_end_time >= start_ns)

@@ -47,7 +47,7 @@ class LogWriter:
         self._budget = SizeBudget(chunk_bytes)
         self._flushed_at = 0
         self._writer = Writer(
-            self._file or output,
+            self._stream,
             chunk_size=chunk_bytes,
             compression=CompressionType.ZSTD if compression == "zstd" else CompressionType.NONE,
             index_types=IndexType.ALL,
@@ -78,12 +78,12 @@ class LogWriter:
                                     f"({message_encoding})")
             return known[0]
         if schema_data is None:
-            known = event_type(schema)
-            if known is None:
+            event_class = event_type(schema)
+            if event_class is None:
                 schema_encoding, schema_data = "", b""
             else:
                 message_encoding = message_encoding or message_encoding_of(schema)
-                schema_encoding, schema_data = schema_record(known, message_encoding)
+                schema_encoding, schema_data = schema_record(event_class, message_encoding)
         message_encoding = message_encoding or JSON
         key = (schema, schema_encoding, schema_data)
         schema_id = self._schemas.get(key)

@@ -71,7 +71,7 @@ def check_address(address: str) -> str:
 class InlineExecutor(Executor):
     """Runs each task at once in this process: ``-j 1`` with no pool to start."""
 
-    def submit(self, fn, /, *args, **kwargs):  # type: ignore[no-untyped-def]
+    def submit(self, fn, /, *args, **kwargs):
         future: Future = Future()
         try:
             future.set_result(fn(*args, **kwargs))

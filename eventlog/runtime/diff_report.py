@@ -43,7 +43,8 @@ def junit(report: dict[str, Any], a: str, b: str) -> bytes:
         if not t["same"]:
             failure = ET.SubElement(case, "failure", message=f"{t['topic']}: {outcome(t)}", type="difference")
             failure.text = _details(t)
-    root = ET.Element("testsuites", name="eventlog diff", tests=suite.get("tests"), failures=suite.get("failures"))
+    root = ET.Element("testsuites", name="eventlog diff", tests=suite.get("tests", "0"),
+                      failures=suite.get("failures", "0"))
     root.append(suite)
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"

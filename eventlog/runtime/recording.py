@@ -115,7 +115,7 @@ def wait_until_connected(session: zenoh.Session) -> None:
     """Return once a subscriber to ``eventlog/**`` (the recorder) is reachable from ``session``."""
     probe = session.declare_publisher("eventlog/_probe")
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
-    while not probe.matching_status.matching:
+    while not probe.matching_status.matching:  # type: ignore[attr-defined]  # zenoh's stub says bool
         if time.monotonic() > deadline:
             raise EventlogError("the producers' zenoh session did not reach the recorder")
         time.sleep(0.01)

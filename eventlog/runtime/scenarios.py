@@ -18,6 +18,7 @@ from datetime import UTC, datetime
 import msgspec
 
 from consumers.teach import Proposer
+from consumers.teach.lapel import LapelParams
 from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import specs_for
 from schemas import Event, GraspPoint, TrialStart
@@ -112,6 +113,7 @@ def baseline_proposer() -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
     The lapel model is the file the ``teach.lapel`` parameters name, read here by the shell.
     """
     lapel = specs_for(["teach.lapel"], {})[0]
+    assert isinstance(lapel.params, LapelParams)
     proposer = Proposer(lapel.files["model"], lapel.params)
 
     def propose(events: Sequence[tuple[str, Event]]) -> GraspPoint:

@@ -78,12 +78,13 @@ class Columns:
 def _split_by_trial(rows: _Rows) -> list[tuple[list[rr.TimeColumn], list[int]]]:
     """The time columns of the rows inside a trial and of those before any, with their row numbers."""
     stamps = np.asarray(rows.stamps, dtype=np.int64)
+    trials = [-1 if t is None else t for t in rows.trials]
     inside = [i for i, t in enumerate(rows.trials) if t is not None]
     outside = [i for i, t in enumerate(rows.trials) if t is None]
     parts = []
     if inside:
         parts.append(([rr.TimeColumn(SIM_TIME, timestamp=stamps[inside].astype("datetime64[ns]")),
-                       rr.TimeColumn(TRIAL, sequence=[rows.trials[i] for i in inside])], inside))
+                       rr.TimeColumn(TRIAL, sequence=[trials[i] for i in inside])], inside))
     if outside:
         parts.append(([rr.TimeColumn(SIM_TIME, timestamp=stamps[outside].astype("datetime64[ns]"))], outside))
     return parts

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import rerun as rr
 
@@ -78,7 +80,8 @@ def raw_image(scene: Scene, message: LogMessage, event: RawImage) -> None:
                                       colors=CLOUD_COLOR, radii=0.002))
 
 
-_ENCODINGS = {"mono8": (1, np.uint8, "L"), "mono16": (1, np.uint16, "L"), "rgb8": (3, np.uint8, "RGB"),
+_ENCODINGS: dict[str, tuple[int, type, Literal["L", "RGB", "BGR", "RGBA", "BGRA"]]] = {
+    "mono8": (1, np.uint8, "L"), "mono16": (1, np.uint16, "L"), "rgb8": (3, np.uint8, "RGB"),
               "bgr8": (3, np.uint8, "BGR"), "rgba8": (4, np.uint8, "RGBA"), "bgra8": (4, np.uint8, "BGRA")}
 """Plain image encodings: channels, channel type, rerun colour model."""
 
@@ -93,7 +96,8 @@ def _image(image: RawImage) -> rr.Image:
         raise ValueError(f"{image.encoding} image {image.width}x{image.height} with step {image.step} and "
                          f"{len(image.data)} bytes is malformed")
     rows = np.frombuffer(image.data, dtype=np.uint8, count=image.step * image.height).reshape(image.height, image.step)
-    pixels = np.ascontiguousarray(rows[:, :row_bytes]).view(dtype).reshape(image.height, image.width, channels)
+    pixels: np.ndarray = np.ascontiguousarray(rows[:, :row_bytes]).view(dtype)
+    pixels = pixels.reshape(image.height, image.width, channels)
     return rr.Image(pixels, color_model=model)
 
 

@@ -72,7 +72,8 @@ def leap_frame(scene: Scene, message: LogMessage, event: LeapFrame) -> None:
     state.raw.add(scene, metres)
     scene.scalars(PALM_SERIES, [p.x, p.y, p.z])
     smooth = state.filter(scene.trial, np.array([p.x, p.y, p.z]))
-    state.filtered.add(scene, tuple(float(c) * M_PER_MM for c in smooth))
+    x, y, z = (float(c) * M_PER_MM for c in smooth)
+    state.filtered.add(scene, (x, y, z))
     scene.scalars(FILTERED_SERIES, list(smooth))
     scene.scalars(GRAB_SERIES, [event.grab_strength])
 

@@ -30,7 +30,7 @@ import pybullet as pb
 
 from schemas.conventions import rotations
 
-from .primitives import RGBA, Part, Vec3, bounds, box, build_compound, cylinder, ring, shifted, sphere
+from .primitives import RGBA, Part, Vec3, bounds, box, build_compound, cylinder, ring, shifted, sphere, vec3
 
 TABLE_HEIGHT = 0.22
 """Table top height, m: "a wooden table approximately 22 cm high" (Shintani et al. 2021, Sec. 4.1)."""
@@ -94,8 +94,8 @@ def _spec(
     """A spec from parts drawn in a design frame, re-centred so ``O`` is the bounding-box bottom centre."""
     lo, hi = bounds(parts)
     origin = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
-    size = tuple(float(v) for v in hi - lo)
-    moved_path = tuple(tuple(float(c) for c in np.asarray(q) - origin) for q in path)
+    size = vec3(hi - lo)
+    moved_path = tuple(vec3(np.asarray(q) - origin) for q in path)
     moved_support = None if support is None else shifted([support], -origin)[0]
     return ObjectSpec(
         object_id=object_id, name=name, size=size, mass=mass, drag_mode=mode, drag_face=face,
@@ -197,7 +197,8 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return rotations.xyzw(rotations.yaw_quaternion(yaw))
 
 
-def object_to_world(points: np.ndarray | Sequence[Vec3], position: Sequence[float], yaw: float) -> np.ndarray:
+def object_to_world(points: np.ndarray | Sequence[Vec3], position: Sequence[float] | np.ndarray,
+                    yaw: float) -> np.ndarray:
     """Object-frame points (N, 3) in the world, for an object placed at ``position``, ``yaw``."""
     return np.asarray(points, dtype=float) @ rotations.yaw_matrix(yaw).T + np.asarray(position, dtype=float)
 

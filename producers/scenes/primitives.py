@@ -18,6 +18,12 @@ import numpy as np
 import pybullet as pb
 
 Vec3 = tuple[float, float, float]
+
+
+def vec3(values: Sequence[float] | np.ndarray) -> Vec3:
+    """Three numbers as a Vec3 of plain floats."""
+    x, y, z = (float(v) for v in values)
+    return (x, y, z)
 RGBA = tuple[float, float, float, float]
 
 MAX_PARTS = 16
@@ -102,10 +108,10 @@ def bounds(parts: Sequence[Part]) -> tuple[np.ndarray, np.ndarray]:
     return np.min(los, axis=0), np.max(his, axis=0)
 
 
-def shifted(parts: Sequence[Part], offset: Sequence[float]) -> tuple[Part, ...]:
+def shifted(parts: Sequence[Part], offset: Sequence[float] | np.ndarray) -> tuple[Part, ...]:
     """The same parts moved by ``offset``."""
     d = np.asarray(offset, dtype=float)
-    return tuple(replace(p, pos=tuple(float(c) for c in np.asarray(p.pos) + d)) for p in parts)
+    return tuple(replace(p, pos=vec3(np.asarray(p.pos) + d)) for p in parts)
 
 
 def build_compound(

@@ -263,7 +263,7 @@ def _placket(x: np.ndarray, y: np.ndarray, collar: Collar) -> tuple[np.ndarray, 
     front = -collar.neck[0]
     extra = np.where((np.abs(y) < 0.014) & (x < front) & (x > front - 0.14), 0.002, 0.0)
     open_v = np.zeros_like(x, dtype=bool)
-    visible_buttons = BUTTONS_X
+    visible_buttons: tuple[float, ...] = BUTTONS_X
     if collar.opening > 0.0:
         bottom = -0.11
         half = collar.opening * np.clip((x - bottom) / (front - bottom), 0.0, 1.0)
