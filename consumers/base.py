@@ -38,6 +38,8 @@ class Consumer(ABC):
     outputs: ClassVar[dict[str, type[Event]]] = {}
     file_params: ClassVar[tuple[str, ...]] = ()
     """Names of ``Params`` fields that are file paths; their bytes arrive in ``files``."""
+    model_files: ClassVar[tuple[str, ...]] = ()
+    """Files the consumer's code loads by itself (robot models such as URDFs): named so provenance hashes them."""
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)

@@ -4,9 +4,9 @@ mcap or rerun; schemas import nothing of ours but schemas."""
 
 from __future__ import annotations
 
-import ast
-from collections.abc import Iterator
 from pathlib import Path
+
+from eventlog.runtime.hashes import imported_modules
 
 ROOT = Path(__file__).resolve().parent.parent
 OURS = {"schemas", "producers", "consumers", "eventlog", "tests"}
@@ -30,18 +30,6 @@ KNOWN_OFFENDERS = {
 producers/robots). The test fails when one of them no longer offends, so the list only shrinks."""
 
 
-def imported_modules(source: str, package: str) -> Iterator[str]:
-    """The absolute name of every module ``source`` (a module of ``package``) imports, at any depth,
-    relative imports resolved."""
-    parts = package.split(".")
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            yield from (alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = parts[:len(parts) - node.level + 1] if node.level else []
-            yield ".".join([*base, *([node.module] if node.module else [])])
-
-
 def package_of(path: Path) -> str:
     """The package a module file belongs to (for ``__init__.py``, its own)."""
     return ".".join(path.relative_to(ROOT).parent.parts)
@@ -52,7 +40,7 @@ def offences() -> set[tuple[str, str]]:
     found = set()
     for top, forbidden in FORBIDDEN.items():
         for path in sorted((ROOT / top).rglob("*.py")):
-            for module in imported_modules(path.read_text(), package_of(path)):
+            for module in imported_modules(path.read_text(), package_of(path), names=False):
                 if module.split(".")[0] in forbidden:
                     found.add((path.relative_to(ROOT).as_posix(), module))
     return found
@@ -81,6 +69,8 @@ def later():
     if True:
         from mcap.reader import make_reader
 """
-    assert sorted(imported_modules(source, "consumers.laser")) == [
+    assert sorted(imported_modules(source, "consumers.laser", names=False)) == [
         "consumers.base", "consumers.laser", "consumers.robots", "mcap.reader", "numpy", "producers.kinect",
         "schemas.conventions", "zenoh"]
+    assert {"consumers.laser.sibling", "consumers.robots.sim", "schemas.conventions.rng"} <= set(
+        imported_modules(source, "consumers.laser"))

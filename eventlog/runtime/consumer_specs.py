@@ -17,6 +17,7 @@ import_silently("pybullet")  # the robot consumers load it; its build banner wou
 from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError  # noqa: E402
 from eventlog import plugins  # noqa: E402
 from eventlog.errors import EventlogError  # noqa: E402
+from eventlog.runtime.hashes import code_sha256, sha256_file  # noqa: E402
 from schemas import topics  # noqa: E402
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
@@ -38,9 +39,12 @@ class ConsumerSpec:
         return {name: hashlib.sha256(data).hexdigest() for name, data in sorted(self.files.items())}
 
     def provenance(self) -> dict[str, object]:
-        """The consumer's version, parameter and file hashes, and the plugin package it comes from, if any."""
+        """The consumer's version, the hashes of its parameters, of the files it reads and of its code (its module
+        and the project modules it imports, ``hashes.code_sha256``), and the plugin package it comes from, if any."""
         record: dict[str, object] = {"version": self.cls.version, "params_sha256": self.params_hash,
-                                     "files_sha256": self.file_hashes()}
+                                     "files_sha256": self.file_hashes(),
+                                     "code_sha256": code_sha256(self.cls.__module__),
+                                     "model_files_sha256": {Path(f).name: sha256_file(f) for f in self.cls.model_files}}
         plugin = plugins.CONSUMER_ORIGIN.get(self.cls.name)
         if plugin is not None:
             record["plugin"] = {"package": plugin.package, "version": plugin.version}

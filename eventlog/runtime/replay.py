@@ -7,7 +7,6 @@ recording gives the same bytes.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -21,6 +20,7 @@ from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
+from eventlog.runtime.hashes import sha256_file
 
 PROVENANCE = "provenance"
 
@@ -35,17 +35,9 @@ class ReplayResult:
     """Log time covered by the input events."""
 
 
-def sha256_of(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def provenance(input_path: Path, specs: Sequence[ConsumerSpec]) -> dict[str, str]:
     """What a results file was derived from: the input's hash, each consumer's version and parameters."""
-    record = {"input_sha256": sha256_of(input_path), "input_name": input_path.name, "eventlog_version": __version__}
+    record = {"input_sha256": sha256_file(input_path), "input_name": input_path.name, "eventlog_version": __version__}
     for spec in specs:
         record[f"consumer.{spec.cls.name}"] = json.dumps(spec.provenance(), sort_keys=True)
     return record
@@ -91,7 +83,7 @@ def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *
         if progress is not None:
             progress(events_in % 256)
     return ReplayResult(str(input_path), str(output), events_in, events_out,
-                        0 if first is None else last - first)
+                        0 if first is None or last is None else last - first)
 
 
 def _topic_schemas(reader: LogReader) -> dict[str, str]:
