@@ -220,6 +220,7 @@ class Player:
     def _take_seek(self) -> int:
         with self._changed:
             target, self._seek_ns = self._seek_ns, None
+            assert target is not None  # called only after a seek was asked for
             self._position_ns = target
             return target
 
@@ -260,7 +261,8 @@ class Player:
 
     def _warn_if_unheard(self) -> bool:
         """Warn when no subscriber matches any topic played; return True once the check is done."""
-        if not any(p.matching_status.matching for p in self._publisher.publishers.values()):
+        publishers = self._publisher.publishers.values()
+        if not any(p.matching_status.matching for p in publishers):  # type: ignore[attr-defined]  # stub: bool
             if self._on_warning is not None:
                 self._on_warning(f"no subscriber matches the {len(self._publisher.publishers)} topics played "
                                  f"(after {NO_SUBSCRIBER_GRACE_S:g} s)")

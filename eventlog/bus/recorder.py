@@ -431,6 +431,7 @@ class Recorder:
     def _write_invalid(self, sample: _Sample, stats: TopicStats, error: str) -> None:
         with self._lock:
             invalid = self._stats(topics.INVALID)
+        assert invalid is not None  # the invalid channel is never refused
         event = InvalidMessage(header=Header(seq=invalid.messages, stamp_ns=self._latest_ns, frame_id=""),
                                topic=sample.key, schema=sample.schema, error=error, payload=sample.payload)
         data = encode(event)

@@ -92,7 +92,7 @@ def spread(evaluations: Sequence[TeachEvaluation], buttons: int) -> dict[str, An
     per_seed = [_values(_trials(e)) for e in evaluations]
     pooled = {key: [v for seed in per_seed for v in seed[key]] for key, _ in MEANS}
     seed_stats = [{key: _mean_stats(seed[key], key in ABSOLUTE) for key, _ in MEANS} for seed in per_seed]
-    seed_means = {key: [s[key]["mean"] if s[key] else None for s in seed_stats] for key, _ in MEANS}
+    seed_means = {key: [stats["mean"] if (stats := s[key]) else None for s in seed_stats] for key, _ in MEANS}
     return {"simulation": statistics(pooled), "seed_means": seed_means,
             "paper": statistics(PAPER_TRIALS[buttons]), "paper_stated": PAPER[buttons]}
 

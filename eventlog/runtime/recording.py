@@ -95,7 +95,7 @@ def publish(events: Iterable[tuple[str, Event]], publisher: EventPublisher, flow
             first_ns = stamp if first_ns is None else first_ns
             if realtime:
                 delay = (stamp - first_ns) / 1e9 - (time.monotonic() - start_wall)
-                if delay > 0 and (stop.wait(delay) if stop is not None else time.sleep(delay)):
+                if delay > 0 and (stop or threading.Event()).wait(delay):
                     report.interrupted = True
                     break
             publisher.publish(topic, event)
