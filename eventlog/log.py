@@ -68,7 +68,8 @@ class Log:
         if start is not None and end is not None and end < start:
             raise EventlogError(f"end ({end} s) is before start ({start} s)")
         self._reader = LogReader(source, partial=partial)
-        self.path = self._reader.path
+        self.path = self._reader.source
+        """The path or URL as given."""
         first = self.summary.start_ns
         self._start_ns = None if start is None else first + round(start * 1e9)
         self._end_ns = None if end is None else first + round(end * 1e9)

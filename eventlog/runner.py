@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -27,14 +28,20 @@ def _specs(consumers: Sequence[str] | str | None, settings: Settings, topics: It
 
 def replay(recording: str | Path, output: str | Path, *, consumers: Sequence[str] | str | None = None,
            settings: Settings = None, force: bool = False) -> ReplayResult:
-    """Replay a recording through the consumers (default: every one its topics feed) into a results file."""
-    from eventlog.files.reader import LogReader
+    """Replay a recording through the consumers (default: every one its topics feed) into a results file.
 
-    recording = Path(recording)
-    check_inputs_agree([recording])
-    with LogReader(recording) as reader:
-        topics = {c.topic for c in reader.contents.channels.values()}
-    return replay_file(recording, Path(output), _specs(consumers, settings, topics), force=force)
+    Either may be an fsspec URL: the recording is fetched whole (replay reads and hashes all of it), the
+    results are uploaded once written.
+    """
+    from eventlog.files.reader import LogReader
+    from eventlog.files.storage import local_input, local_output
+
+    with local_input(recording) as path, local_output(output, force=force) as target:
+        check_inputs_agree([path])
+        with LogReader(path) as reader:
+            topics = {c.topic for c in reader.contents.channels.values()}
+        result = replay_file(path, target, _specs(consumers, settings, topics), force=force)
+    return dataclasses.replace(result, input=str(recording), output=str(output))
 
 
 def run(consumers: Sequence[str] | str | None = None, *, settings: Settings = None, connect: Sequence[str] = (),

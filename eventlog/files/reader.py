@@ -23,6 +23,7 @@ from mcap.summary import Summary
 from eventlog.errors import EventlogError
 from eventlog.files.chunks import ChunkError, chunk_records, overlapping_groups, split_records
 from eventlog.files.codec import decodable, decode
+from eventlog.files.storage import is_url, open_url
 from schemas import Event
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -83,10 +84,12 @@ class LogReader:
 
     def __init__(self, path: str | Path, *, partial: bool = False):
         self.path = Path(path)
+        """The file's path (for an fsspec URL, ``source`` holds the URL as given)."""
+        self.source = str(path)
         self.partial = partial
         _refuse_special(self.path)
         try:
-            self._file = open(self.path, "rb")
+            self._file = open_url(path, "rb") if is_url(path) else open(self.path, "rb")
         except FileNotFoundError:
             raise EventlogError(f"{path}: no such file") from None
         except IsADirectoryError:

@@ -20,6 +20,7 @@ from eventlog.files import protobuf
 from eventlog.files.codec import JSON, PROTOBUF, encode, encode_json, event_type
 from eventlog.files.codec import message_encoding as message_encoding_of
 from eventlog.files.size import SizeBudget, SizeLimitReached
+from eventlog.files.storage import is_url, open_url
 from schemas import Event, json_schema
 
 PROFILE = "eventlog"
@@ -40,7 +41,10 @@ class LogWriter:
 
     def __init__(self, output: str | Path | IO[bytes], *, chunk_bytes: int = CHUNK_BYTES,
                  compression: str = "zstd", size_limit: int | None = None):
-        self._file: IO[bytes] | None = open(output, "wb") if isinstance(output, (str, Path)) else None
+        self._local = isinstance(output, (str, Path)) and not is_url(output)
+        """Whether the file is on the local disk (``abandon`` can cut it back)."""
+        self._file: IO[bytes] | None = (open_url(output, "wb") if is_url(output) else open(output, "wb")) \
+            if isinstance(output, (str, Path)) else None
         self._stream: IO[bytes] = self._file or output  # type: ignore[assignment]
         self.size_limit = size_limit
         self.reserve = 0
@@ -157,7 +161,7 @@ class LogWriter:
     def abandon(self) -> int:
         """After a failed write: close the file and cut it back to the end of its last flush, where it
         stops at a record boundary (``eventlog recover`` gives it a summary). Returns the bytes kept."""
-        if self._file is None:
+        if self._file is None or not self._local:
             return self._flushed_at
         try:
             self._file.close()

@@ -1,0 +1,85 @@
+"""Logs and results beyond the local disk: any fsspec URL (``s3://``, ``gs://``, ``memory://``, ``file://``).
+
+A URL is opened as a seekable fsspec file, so the reader fetches only the ranges it reads: the summary
+at the end, then the chunks a topic or time filter needs. Plain paths are opened with ``open`` as before.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO
+
+from eventlog.errors import EventlogError
+
+_URL = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*://")
+BLOCK_BYTES = 256 * 1024
+"""The read block of a URL: each fetch reads (at least) this much."""
+
+
+def is_url(source: object) -> bool:
+    """Whether ``source`` is a string URL with a protocol (``memory://...``), not a local path."""
+    return isinstance(source, str) and bool(_URL.match(source))
+
+
+def open_url(url: str, mode: str) -> IO[bytes]:
+    """An fsspec file for ``url`` in ``"rb"`` or ``"wb"``; missing files and protocols as one-line errors."""
+    fs, path = _fs(url)
+    try:
+        if mode == "rb":
+            if fs.isdir(path):
+                raise EventlogError(f"{url}: is a directory, not an MCAP file")
+            return fs.open(path, "rb", block_size=BLOCK_BYTES, cache_type="readahead")
+        return fs.open(path, "wb")
+    except FileNotFoundError:
+        raise EventlogError(f"{url}: no such file") from None
+    except OSError as e:
+        raise EventlogError(f"{url}: cannot open: {e}") from None
+
+
+def name_of(source: str | Path) -> str:
+    """The file name at the end of a path or URL."""
+    return source.rstrip("/").rsplit("/", 1)[-1] if is_url(source) else Path(source).name
+
+
+def _fs(url: str):  # noqa: ANN202  (fsspec has no type hints)
+    import fsspec
+
+    try:
+        return fsspec.core.url_to_fs(url)
+    except (ValueError, ImportError) as e:
+        raise EventlogError(f"{url}: cannot open: {e}") from None
+
+
+@contextmanager
+def local_input(source: str | Path) -> Iterator[Path]:
+    """A local path to read ``source`` from: itself, or a temporary copy of a URL under the same file name
+    (for work that reads the whole file anyway, such as replay, which also hashes it)."""
+    if not is_url(source):
+        yield Path(source)
+        return
+    fs, path = _fs(str(source))
+    if not fs.isfile(path):
+        raise EventlogError(f"{source}: no such file")
+    with tempfile.TemporaryDirectory(prefix="eventlog-") as folder:
+        local = Path(folder) / name_of(source)
+        fs.get_file(path, str(local))
+        yield local
+
+
+@contextmanager
+def local_output(target: str | Path, *, force: bool = False) -> Iterator[Path]:
+    """A local path to write ``target`` at: itself, or a temporary file uploaded to the URL once written whole."""
+    if not is_url(target):
+        yield Path(target)
+        return
+    fs, path = _fs(str(target))
+    if fs.exists(path) and not force:
+        raise EventlogError(f"{target}: already exists (use --force to overwrite)")
+    with tempfile.TemporaryDirectory(prefix="eventlog-") as folder:
+        local = Path(folder) / name_of(target)
+        yield local
+        fs.put_file(str(local), path)
