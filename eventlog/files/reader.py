@@ -12,7 +12,7 @@ import stat
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import SeekingReader
@@ -304,14 +304,14 @@ def _refuse_special(path: Path) -> None:
             raise EventlogError(f"{path}: is {kind}, not an MCAP file (eventlog reads regular files only)")
 
 
-def _file_size(f: io.BufferedReader) -> int:
+def _file_size(f: IO[bytes]) -> int:
     position = f.tell()
     size = f.seek(0, io.SEEK_END)
     f.seek(position)
     return size
 
 
-def ends_with_magic(f: io.BufferedReader) -> bool:
+def ends_with_magic(f: IO[bytes]) -> bool:
     """Whether the file ends as a finished MCAP does; one that does not was cut short, whatever broke first."""
     position = f.tell()
     size = f.seek(0, io.SEEK_END)

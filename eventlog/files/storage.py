@@ -11,7 +11,7 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO
+from typing import IO, TypeGuard
 
 from eventlog.errors import EventlogError
 
@@ -20,7 +20,7 @@ BLOCK_BYTES = 256 * 1024
 """The read block of a URL: each fetch reads (at least) this much."""
 
 
-def is_url(source: object) -> bool:
+def is_url(source: object) -> TypeGuard[str]:
     """Whether ``source`` is a string URL with a protocol (``memory://...``), not a local path."""
     return isinstance(source, str) and bool(_URL.match(source))
 
@@ -42,7 +42,7 @@ def open_url(url: str, mode: str) -> IO[bytes]:
 
 def name_of(source: str | Path) -> str:
     """The file name at the end of a path or URL."""
-    return source.rstrip("/").rsplit("/", 1)[-1] if is_url(source) else Path(source).name
+    return str(source).rstrip("/").rsplit("/", 1)[-1] if is_url(source) else Path(source).name
 
 
 def _fs(url: str):  # noqa: ANN202  (fsspec has no type hints)
