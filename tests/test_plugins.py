@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from schemas import Header, LaserSample
+from schemas import Event, Header, LaserSample
 from tests.log_support import stream, write_log
 
 REPO = Path(__file__).resolve().parents[1]
@@ -101,3 +101,35 @@ def test_a_consumer_writing_an_undeclared_topic_is_a_one_line_error_naming_its_p
     assert ("consumer badlab.rogue wrote LaserSample on undeclared topic badlab/elsewhere (plugin badlab 0.2)"
             in " ".join(result.stderr.split()))
     assert not (tmp_path / "out.mcap").exists()
+
+
+class ViewProbe(Event, kw_only=True):
+    """An event only a (test) plugin's view hook knows how to draw."""
+
+    __schema__ = "tests.ViewProbe"
+    value: float
+
+
+def test_a_view_hook_draws_its_schema_and_a_failing_one_falls_back_to_text(tmp_path: Path,
+                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    import rerun as rr
+
+    from eventlog import plugins
+    from eventlog.view.convert import convert
+    from eventlog.view.plugin_views import plugin_handler
+
+    def hook(topic: str, event: ViewProbe) -> list[tuple[str, object]]:
+        if event.value < 0:
+            raise RuntimeError("negative")
+        return [("plots/probe/value", rr.Scalars(event.value))]
+
+    monkeypatch.setitem(plugins.VIEWS, ViewProbe.__schema__, hook)
+    monkeypatch.setitem(plugins.SCHEMA_ORIGIN, ViewProbe.__schema__, plugins.Plugin("probe", "9"))
+    plugin_handler.cache_clear()
+    try:
+        events = [("lab/probe", ViewProbe(header=Header(seq=i, stamp_ns=i * 1000), value=1.0 - i)) for i in range(4)]
+        stats = convert([write_log(tmp_path / "p.mcap", events)], tmp_path / "p.rrd")
+    finally:
+        plugin_handler.cache_clear()
+    assert stats.drawn[ViewProbe.__schema__] == 2 and stats.as_text[ViewProbe.__schema__] == 2
+    assert stats.rows.get("plots/probe/value")
