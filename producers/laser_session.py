@@ -23,16 +23,20 @@ from . import laser
 from .laser_user import IDEAL, DragUser, choose_mode, plan_drag, sample_drag_user
 from .scenes.laser_layout import PTU_POSITION, TABLE_CENTRE, TABLE_SIZE, place_object, ptu_yaw
 from .scenes.objects import OBJECTS, build_floor, build_scene, object_spec, resting_position
+from .sync import RobotSync
 
 Output = tuple[str, Event]
 
 TRIAL_GAP = 2.0
-"""Between one user's release and the next trial, s."""
+"""Between one user's last reading (or the robot's report, when later) and the next trial, s."""
 _PLACE, _USER, _DRAG, _SENSOR, _MODE = range(5)
 
 
-def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int = 0) -> Iterator[Output]:
-    """The events of a laser session: for each object, the ideal user then ``users`` simulated users."""
+def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int = 0,
+                  robot: RobotSync | None = None) -> Iterator[Output]:
+    """The events of a laser session: for each object, the ideal user then ``users`` simulated users. With a
+    ``robot`` each trial waits for the robot's state after its start, and the next starts only after the robot
+    reports the trial done."""
     unknown = [o for o in objects if o not in OBJECTS]
     if unknown or not objects or users < 0:
         raise ValueError(f"a laser session needs objects from {''.join(OBJECTS)} and users >= 0, "
@@ -52,7 +56,9 @@ def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int
             position = np.array(resting_position(object_id, x, y))
             for k, user in enumerate(drag_users):
                 start = yield from _trial(client, stamper, seed, trial, object_id, position, yaw, user, k,
-                                          origin, rotation, start)
+                                          origin, rotation, start, robot)
+                if robot is not None:
+                    start = max(start, robot.done(trial) / 1e9)
                 start += TRIAL_GAP
                 trial += 1
     finally:
@@ -62,6 +68,7 @@ def laser_session(seed: int, objects: Sequence[str] = "ABCDEFGHIJKL", users: int
 def _trial(
     client: int, stamper: Stamper, seed: int, trial: int, object_id: str, position: np.ndarray, yaw: float,
     user: DragUser, user_index: int, origin: np.ndarray, rotation: np.ndarray, start: float,
+    robot: RobotSync | None,
 ) -> Generator[Output, None, float]:
     """One user's drag over one object; returns the time of its last reading, s."""
     spec = object_spec(object_id)
@@ -74,6 +81,8 @@ def _trial(
     yield topics.TRUTH_OBJECT, ObjectTruth(header=stamper.header(topics.TRUTH_OBJECT, t0, "world"), trial=trial,
                                            object_id=object_id, name=spec.name, pose=pose(position, yaw_matrix(yaw)),
                                            size=vector3(spec.size))
+    if robot is not None:
+        robot.ready(t0)
     plan = plan_drag(seeded_rng(seed, _DRAG, trial, user_index), user, spec, position, yaw, origin, rotation,
                      start + 0.2)
     sensor = seeded_rng(seed, _SENSOR, trial)

@@ -20,18 +20,18 @@ from schemas.conventions.clock import Stamper, ns
 from schemas.conventions.rng import seeded_rng
 from schemas.conventions.rotations import yaw_matrix
 from schemas.conventions.transforms import pose, vector3
+from schemas.layout import TEACH_TABLE_SIZE as TABLE_SIZE
 
 from . import kinect, leap
 from .collar_detector import collar_box, detect_collar, true_collar_box
 from .scenes.objects import TABLE_HEIGHT, build_table
 from .scenes.shirt import ShirtParams, ShirtSurface, build_shirt, good_grasp, sample_shirt, shirt_surface
+from .sync import RobotSync
 from .teach_user import Correction, UserTraits, plan_correction, sample_user
 
 Output = tuple[str, Event]
 Proposer = Callable[[Sequence[Output]], GraspPoint]
 
-TABLE_SIZE = (1.4, 1.0)
-"""The teach table top, m: wider than the Kinect's view of it."""
 DEPTH_START = 0.1
 """First depth frame after the trial start, s."""
 DETECTOR_LATENCY = 0.2
@@ -39,7 +39,8 @@ DETECTOR_LATENCY = 0.2
 ROBOT_MOVE = 2.0
 """Time for the arm to reach the proposed grasp before the user takes over, s."""
 TRIAL_GAP = 1.5
-"""Between the end of a trial and the next TrialStart (the shirt is laid out again), s."""
+"""Between the end of a trial (its last hand frame, or the arm's report when later) and the next TrialStart (the
+shirt is laid out again), s."""
 
 _SCENE, _NOISE, _DETECTOR, _USER = range(4)
 _USER_KEY = 1_000_000
@@ -47,8 +48,11 @@ _USER_KEY = 1_000_000
 
 def teach_session(
     seed: int, trials: int, buttons: int, propose: Proposer, frames_per_trial: int = 3,
+    robot: RobotSync | None = None,
 ) -> Iterator[Output]:
-    """The events of a teach session with ``trials`` trials of a shirt with ``buttons`` (1 or 2) closed."""
+    """The events of a teach session with ``trials`` trials of a shirt with ``buttons`` (1 or 2) closed. With a
+    ``robot`` each trial waits for the arm's state after its start, and the next starts only after the arm
+    reports the trial done."""
     if trials < 1 or buttons not in (1, 2) or frames_per_trial < 1:
         raise ValueError(f"a teach session needs trials >= 1, buttons 1 or 2 and frames_per_trial >= 1, "
                          f"not {trials}, {buttons}, {frames_per_trial}")
@@ -58,7 +62,10 @@ def teach_session(
         user = sample_user(seeded_rng(seed, _USER_KEY))
         start = 0.0
         for trial in range(trials):
-            start = yield from _trial(client, stamper, seed, trial, buttons, frames_per_trial, user, propose, start)
+            start = yield from _trial(client, stamper, seed, trial, buttons, frames_per_trial, user, propose, start,
+                                      robot)
+            if robot is not None:
+                start = max(start, robot.done(trial) / 1e9)
             start += TRIAL_GAP
     finally:
         pb.disconnect(client)
@@ -66,7 +73,7 @@ def teach_session(
 
 def _trial(
     client: int, stamper: Stamper, seed: int, trial: int, buttons: int, frames: int, user: UserTraits,
-    propose: Proposer, start: float,
+    propose: Proposer, start: float, robot: RobotSync | None,
 ) -> Generator[Output, None, float]:
     """One trial's events; returns the time its last event was stamped."""
     params = sample_shirt(seeded_rng(seed, trial, _SCENE), buttons)
@@ -77,7 +84,10 @@ def _trial(
     scene = kinect.analyse(kinect.render_depth(client))
 
     sensing = list(_sensing(stamper, trial, buttons, frames, params, surface, scene, seed, start))
-    yield from sensing
+    yield sensing[0]
+    if robot is not None:
+        robot.ready(sensing[0][1].header.stamp_ns)
+    yield from sensing[1:]
     proposal = propose([(t, e) for t, e in sensing if not topics.is_truth(t)])
     if not isinstance(proposal, GraspPoint):
         raise ValueError(f"propose returned {type(proposal).__name__} for trial {trial}, not a GraspPoint")

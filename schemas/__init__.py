@@ -7,7 +7,17 @@ from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
 from .grasp import GraspPoint
 from .laser import DragPoints, LaserEvaluation, LaserGrasp, LaserGraspResult, ObjectSuccess
 from .log import InvalidMessage
-from .robot import JointState, RobotCommand
+from .robot import (
+    BaseGoal,
+    GripperCommand,
+    GripperState,
+    JointState,
+    JointTrajectory,
+    JointTrajectoryPoint,
+    RobotCommand,
+    RobotFault,
+    TaskResult,
+)
 from .sensors import CollarBox, LaserButton, LaserSample, LeapFrame, LeapGesture
 from .session import TrialStart
 from .teach import GraspFeatures, LapelScores, TeachEvaluation, TeachSkip, VarModel
@@ -18,7 +28,8 @@ __all__ = [
     "CameraCalibration", "FrameTransform", "PoseInFrame", "RawImage",
     "GraspPoint", "IDENTITY", "Pose", "Quaternion", "Time", "Vector3",
     "DragPoints", "LaserEvaluation", "LaserGrasp", "LaserGraspResult", "ObjectSuccess",
-    "InvalidMessage", "JointState", "RobotCommand",
+    "InvalidMessage", "JointState", "RobotCommand", "BaseGoal", "GripperCommand", "GripperState", "JointTrajectory",
+    "JointTrajectoryPoint", "RobotFault", "TaskResult",
     "CollarBox", "LaserButton", "LaserSample", "LeapFrame", "LeapGesture",
     "TrialStart", "ObjectTruth", "ShirtTruth",
     "GraspFeatures", "LapelScores", "TeachEvaluation", "TeachSkip", "VarModel",

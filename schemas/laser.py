@@ -76,8 +76,8 @@ class LaserGraspResult(Event, kw_only=True):
     mode: DragMode | Literal[""]
     success: bool
     reason: str = ""
-    stage: Literal["instruction", "reach", "ik", "approach", "grasp", "lift", "done"]
-    """The step the trial ended in."""
+    stage: Literal["instruction", "reach", "ik", "approach", "grasp", "lift", "done", "robot"]
+    """The step the trial ended in ("robot": the robot refused a command or reported nothing)."""
     base_travel_m: float = 0.0
     reach_distance_m: float = 0.0
     """|r_Obj - p_R| after driving (paper Eq. 3), metres."""
@@ -89,7 +89,7 @@ class LaserGraspResult(Event, kw_only=True):
     grip_load_n: float = 0.0
     """Finger motor load when the gripper stopped closing."""
     object_lift_m: float = 0.0
-    """How far the object rose during the lift (world simulation)."""
+    """How far the object rose during the lift, as the robot reported it."""
     duration_s: float = 0.0
     """Simulated time of the robot's actions."""
 

@@ -30,10 +30,31 @@ SKIPPED_PREFIX = "eventlog/teach/skipped"
 
 ROBOT_PREFIX = "eventlog/robot"
 TEACH_COMMAND = "eventlog/robot/teach_arm/command"
-MOBILE_COMMAND = "eventlog/robot/mobile/command"
-MOBILE_JOINTS = "eventlog/robot/mobile/joints"
-TEACH_ARM_EXECUTED = "eventlog/robot/teach_arm/executed"
-TEACH_ARM_JOINTS = "eventlog/robot/teach_arm/joints"
+"""Teleoperation set-points (Cartesian, before IK), from the teach consumers to the teach arm's planner."""
+
+
+def robot_topics(robot: str) -> dict[str, str]:
+    """A robot's command topics (planner -> robot) and state topics (robot -> everyone), by role."""
+    root = f"{ROBOT_PREFIX}/{robot}"
+    return {role: f"{root}/{role}" for role in
+            ("trajectory", "gripper_command", "base_goal", "joints", "gripper", "fault", "result")}
+
+
+_MOBILE = robot_topics("mobile")
+MOBILE_TRAJECTORY = _MOBILE["trajectory"]
+MOBILE_GRIPPER_COMMAND = _MOBILE["gripper_command"]
+MOBILE_BASE_GOAL = _MOBILE["base_goal"]
+MOBILE_JOINTS = _MOBILE["joints"]
+MOBILE_GRIPPER = _MOBILE["gripper"]
+MOBILE_FAULT = _MOBILE["fault"]
+MOBILE_RESULT = _MOBILE["result"]
+_TEACH_ARM = robot_topics("teach_arm")
+TEACH_ARM_TRAJECTORY = _TEACH_ARM["trajectory"]
+TEACH_ARM_GRIPPER_COMMAND = _TEACH_ARM["gripper_command"]
+TEACH_ARM_JOINTS = _TEACH_ARM["joints"]
+TEACH_ARM_GRIPPER = _TEACH_ARM["gripper"]
+TEACH_ARM_FAULT = _TEACH_ARM["fault"]
+TEACH_ARM_RESULT = _TEACH_ARM["result"]
 
 TRUTH_PREFIX = "eventlog/truth"
 TRUTH_SHIRT = "eventlog/truth/shirt"

@@ -18,17 +18,6 @@ FORBIDDEN = {
 }
 """Top-level package -> the top-level modules it may not import."""
 
-KNOWN_OFFENDERS = {
-    ("consumers/robots/execution.py", "producers.scenes.objects"),
-    ("consumers/robots/manipulator.py", "producers.scenes.objects"),
-    ("consumers/robots/mobile.py", "producers.scenes.objects"),
-    ("consumers/robots/planning.py", "producers.scenes.laser_layout"),
-    ("consumers/robots/planning.py", "producers.scenes.objects"),
-    ("consumers/robots/teach_arm.py", "producers.scenes.objects"),
-}
-"""Imports that break the rules today and are being removed (issue 12: the robots become drivers in
-producers/robots). The test fails when one of them no longer offends, so the list only shrinks."""
-
 
 def package_of(path: Path) -> str:
     """The package a module file belongs to (for ``__init__.py``, its own)."""
@@ -47,11 +36,7 @@ def offences() -> set[tuple[str, str]]:
 
 
 def test_no_module_breaks_the_layering_rules() -> None:
-    assert sorted(offences() - KNOWN_OFFENDERS) == []
-
-
-def test_the_known_offenders_still_offend_so_the_list_only_shrinks() -> None:
-    assert sorted(KNOWN_OFFENDERS - offences()) == [], "remove the entries that no longer offend"
+    assert sorted(offences()) == []
 
 
 def test_relative_and_function_level_imports_are_seen() -> None:

@@ -1,4 +1,5 @@
-"""The mobile manipulator: verified IK, Eq. 3 reach, bad instructions, and an ideal drag grasping a box."""
+"""The mobile manipulator, planner and simulated driver: verified IK, Eq. 3 reach, bad instructions and commands,
+and an ideal drag grasping a box through the closed loop."""
 
 from __future__ import annotations
 
@@ -10,14 +11,33 @@ import pytest
 
 from consumers import ConsumerGraph
 from consumers.laser import LaserDrag, LaserGraspPose
-from consumers.robots import MobileGrasp
-from consumers.robots.manipulator import MobileManipulator, max_reach
+from consumers.robots import MobilePlanner
+from consumers.robots.manipulator import SPEC, MobileManipulator, max_reach
+from consumers.robots.mobile import ROBOT
 from consumers.robots.planning import MobileParams, plan_grasp
 from consumers.robots.sim import connect, disconnect
+from eventlog.runtime.robots import ClosedLoop
 from producers.laser_session import laser_session
-from schemas import FrameTransform, Header, ObjectTruth, Pose, Quaternion, Vector3, topics
+from producers.robots import MobileDriver
+from producers.robots.mobile import NAMES
+from schemas import (
+    BaseGoal,
+    FrameTransform,
+    GripperCommand,
+    Header,
+    JointState,
+    JointTrajectory,
+    JointTrajectoryPoint,
+    ObjectTruth,
+    Pose,
+    Quaternion,
+    TrialStart,
+    Vector3,
+    topics,
+)
 from schemas.conventions.transforms import homogeneous, matrix_pose
 from schemas.laser import LaserGrasp, LaserGraspResult
+from schemas.layout import MOBILE_START
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +74,12 @@ def _grasp(position: tuple[float, float, float], rotation: np.ndarray, trial: in
 
 DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 """Approach straight down, closing along world y."""
+LEVEL = FrameTransform(header=Header(0, 0, "world"), parent_frame_id="world", child_frame_id="laser",
+                       translation=Vector3(0.0, 0.0, 0.0), rotation=Quaternion(0.0, 0.0, 0.0, 1.0))
+"""A pan-tilt frame that coincides with the world."""
+AT_START = JointState(header=Header(0, 0, "world"), robot=ROBOT, names=list(NAMES),
+                      position=[*MOBILE_START, *SPEC.home, SPEC.finger_travel, SPEC.finger_travel],
+                      velocity=[0.0] * len(NAMES), effort=[0.0] * len(NAMES))
 
 
 @pytest.mark.parametrize(("position", "stage", "reason"), [
@@ -63,7 +89,8 @@ DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 def test_unreachable_grasps_give_a_reason(position: tuple[float, float, float], stage: str, reason: str) -> None:
     client = connect(1.0 / 240.0)
     try:
-        plan = plan_grasp(MobileManipulator(client), homogeneous(DOWN, np.array(position)), np.eye(4), MobileParams())
+        plan = plan_grasp(MobileManipulator(client), homogeneous(DOWN, np.array(position)), np.eye(4), MobileParams(),
+                          MOBILE_START)
     finally:
         disconnect(client)
     assert not plan.found and plan.stage == stage and plan.reason.startswith(reason), plan.reason
@@ -73,40 +100,48 @@ def _results(outputs: list[tuple[str, object]]) -> list[LaserGraspResult]:
     return [e for t, e in outputs if t == topics.LASER_RESULT]
 
 
-def test_a_grasp_without_object_truth_or_instruction_is_reported() -> None:
-    robot = MobileGrasp()
+def test_a_lost_instruction_no_robot_state_and_no_robot_result_are_reported() -> None:
+    planner = MobilePlanner()
     lost = LaserGrasp(header=Header(0, 5, "laser"), trial=2, object_id="K", mode="right", found=False,
                       reason="points are collinear: no plane")
-    out = list(robot.on_event(topics.LASER_GRASP, lost))
-    out += robot.on_event(topics.LASER_GRASP, _grasp((0.5, 0.0, 0.3), DOWN, trial=3))
-    out += robot.finish()
+    out = list(planner.on_event(topics.LASER_GRASP, lost)) + list(planner.on_event(topics.LASER_POSE, LEVEL))
+    out += planner.on_event(topics.LASER_GRASP, _grasp((0.5, 0.0, 0.3), DOWN, trial=3))
+    out += planner.on_event(topics.MOBILE_JOINTS, AT_START)
+    out += planner.on_event(topics.LASER_GRASP, _grasp((0.5, 0.0, 0.3), DOWN, trial=4))
+    assert {t for t, _ in out} >= {topics.MOBILE_BASE_GOAL, topics.MOBILE_TRAJECTORY, topics.MOBILE_GRIPPER_COMMAND}
+    out += planner.finish()
     results = _results(out)
-    assert [(r.trial, r.success, r.stage) for r in results] == [(2, False, "instruction"), (3, False, "instruction")]
+    assert [(r.trial, r.success, r.stage) for r in results] == [(2, False, "instruction"), (3, False, "instruction"),
+                                                                 (4, False, "robot")]
     assert results[0].reason == "points are collinear: no plane"
-    assert results[1].reason.startswith("no object truth")
+    assert results[1].reason.startswith("no robot state")
+    assert results[2].reason.startswith("no robot result")
 
 
 def test_a_broken_pan_tilt_pose_leaves_the_grasp_without_a_world_pose() -> None:
-    robot = MobileGrasp()
-    truth = ObjectTruth(header=Header(0, 0, "world"), trial=0, object_id="J", name="wrapping container",
-                        pose=Pose(Vector3(0.5, 0.0, 0.28)), size=Vector3(0.3, 0.05, 0.05))
+    planner = MobilePlanner()
     broken = FrameTransform(header=Header(0, 0, "world"), parent_frame_id="world", child_frame_id="laser",
                             translation=Vector3(0.0, 0.0, 1.0), rotation=Quaternion(0.0, 0.0, 0.0, 0.0))
-    out = list(robot.on_event(topics.LASER_POSE, broken)) + list(robot.on_event(topics.TRUTH_OBJECT, truth))
-    out += robot.on_event(topics.LASER_GRASP, _grasp((0.5, 0.0, 0.3), DOWN))
-    (result,) = _results(out + list(robot.finish()))
+    out = list(planner.on_event(topics.LASER_POSE, broken)) + list(planner.on_event(topics.MOBILE_JOINTS, AT_START))
+    out += planner.on_event(topics.LASER_GRASP, _grasp((0.5, 0.0, 0.3), DOWN))
+    (result,) = _results(out + list(planner.finish()))
     assert not result.success and "pan-tilt pose is unknown" in result.reason
 
 
+def _loop() -> ClosedLoop:
+    return ClosedLoop(ConsumerGraph([LaserDrag(), LaserGraspPose(), MobilePlanner()]), [MobileDriver()])
+
+
+def _trial_start(trial: int, object_id: str, stamp_ns: int = 0) -> TrialStart:
+    return TrialStart(header=Header(trial, stamp_ns), trial=trial, scenario="laser", object_id=object_id)
+
+
 def test_a_far_grasp_drives_the_base_first() -> None:
-    robot = MobileGrasp()
+    loop = _loop()
     truth = ObjectTruth(header=Header(0, 0, "world"), trial=0, object_id="I", name="measuring tape",
                         pose=Pose(Vector3(0.9, 0.3, 0.22)), size=Vector3(0.044, 0.068, 0.068))
-    out = list(robot.on_event(topics.TRUTH_OBJECT, truth))
-    out += robot.on_event(topics.LASER_POSE, FrameTransform(header=Header(0, 0, "world"), parent_frame_id="world",
-                                                            child_frame_id="laser", translation=Vector3(0.0, 0.0, 0.0),
-                                                            rotation=Quaternion(0.0, 0.0, 0.0, 1.0)))
-    out += robot.on_event(topics.LASER_GRASP, _grasp((0.9, 0.3, 0.3), DOWN))
+    out = loop.feed(topics.TRIAL, _trial_start(0, "I")) + loop.feed(topics.TRUTH_OBJECT, truth)
+    out += loop.feed(topics.LASER_POSE, LEVEL) + loop.feed(topics.LASER_GRASP, _grasp((0.9, 0.3, 0.3), DOWN))
     (result,) = _results(out)
     assert result.base_travel_m > 0.2 and result.stage != "reach", result.reason
     xs = [e.position[0] for t, e in out if t == topics.MOBILE_JOINTS]
@@ -116,35 +151,82 @@ def test_a_far_grasp_drives_the_base_first() -> None:
 
 
 def _run_session(object_id: str, seed: int) -> list[tuple[str, object]]:
-    graph = ConsumerGraph([LaserDrag(), LaserGraspPose(), MobileGrasp()])
-    out = [o for topic, event in laser_session(seed, object_id, 0) for o in graph.feed(topic, event)]
-    return out + graph.finish()
+    loop = _loop()
+    out = [o for topic, event in laser_session(seed, object_id, 0) for o in loop.feed(topic, event)]
+    return out + loop.finish()
 
 
-def test_an_ideal_drag_on_a_box_grasps_it_and_replays_identically() -> None:
-    first = _run_session("J", 3)
-    results = _results(first)
+@pytest.fixture(scope="module")
+def box_run() -> list[tuple[str, object]]:
+    return _run_session("J", 3)
+
+
+def test_an_ideal_drag_on_a_box_grasps_it_and_replays_identically(box_run) -> None:
+    results = _results(box_run)
     assert len(results) == 1 and results[0].success, results[0].reason
     assert results[0].stage == "done" and results[0].object_lift_m > 0.3
-    commands = [e.kind for t, e in first if t == topics.MOBILE_COMMAND]
-    assert commands == ["move_base", "open_gripper", "move_to", "approach", "close_gripper", "lift"]
-    joints = [e for t, e in first if t == topics.MOBILE_JOINTS]
-    stamps = np.diff([j.header.stamp_ns for j in joints])
+    commands = [(type(e).__name__, getattr(e, "purpose", "")) for t, e in box_run if t in
+                (topics.MOBILE_BASE_GOAL, topics.MOBILE_GRIPPER_COMMAND, topics.MOBILE_TRAJECTORY)]
+    assert commands == [("BaseGoal", ""), ("GripperCommand", ""), ("JointTrajectory", "pregrasp"),
+                        ("JointTrajectory", "approach"), ("GripperCommand", ""), ("JointTrajectory", "lift")]
+    joints = [e for t, e in box_run if t == topics.MOBILE_JOINTS]
+    stamps = np.diff([j.header.stamp_ns for j in joints[1:]])  # after the state at the trial's start
     assert len(joints) > 100 and np.all(stamps == 20_000_000)  # 50 Hz on the simulated clock
+    (done,) = [e for t, e in box_run if t == topics.MOBILE_RESULT]
+    assert done.success and results[0].header.stamp_ns == done.header.stamp_ns >= joints[-1].header.stamp_ns
     second = _run_session("J", 3)
-    assert [msgspec.json.encode(e) for _, e in first] == [msgspec.json.encode(e) for _, e in second]
+    assert [msgspec.json.encode(e) for _, e in box_run] == [msgspec.json.encode(e) for _, e in second]
 
 
-def test_in_free_space_the_arm_reports_the_motion_of_its_path() -> None:
-    """Before it touches anything the arm follows its joint path without stepping the dynamics: its velocities
+def test_in_free_space_the_arm_reports_the_motion_of_its_path(box_run) -> None:
+    """Before it touches anything the arm follows its trajectory without stepping the dynamics: its velocities
     are the rate of change of its positions and its torques carry it against gravity."""
-    out = _run_session("J", 3)
-    commands = {e.kind: e.header.stamp_ns for t, e in out if t == topics.MOBILE_COMMAND}
-    moving = [e for t, e in out if t == topics.MOBILE_JOINTS and commands["move_to"] < e.header.stamp_ns
-              < commands["approach"]]
+    trajectories = {e.purpose: e for t, e in box_run if t == topics.MOBILE_TRAJECTORY}
+    joints = [e for t, e in box_run if t == topics.MOBILE_JOINTS]
+    first = next(i for i, e in enumerate(joints) if e.velocity[3:9] != [0.0] * 6 and e.velocity[:3] == [0.0] * 3)
+    steps = len(trajectories["pregrasp"].points)
+    moving = joints[first + 1:first + steps - 2]
     arm = slice(3, 9)  # after the base's x, y, yaw
     position = np.array([e.position[arm] for e in moving])
     velocity = np.array([e.velocity[arm] for e in moving])
     assert len(moving) > 10 and np.abs(velocity).max() > 0.1
     np.testing.assert_allclose(velocity[1:-1], (position[2:] - position[:-2]) / 0.04, atol=0.01)
     assert min(abs(e.effort[4]) for e in moving) > 1.0  # the shoulder pitch holds the arm up
+
+
+def _driver_with_world() -> tuple[MobileDriver, list[tuple[str, object]]]:
+    driver = MobileDriver()
+    truth = ObjectTruth(header=Header(0, 0, "world"), trial=0, object_id="J", name="wrapping container",
+                        pose=Pose(Vector3(0.55, 0.0, 0.22)), size=Vector3(0.3, 0.05, 0.05))
+    out = list(driver.on_event(topics.TRIAL, _trial_start(0, "J"))) + list(driver.on_event(topics.TRUTH_OBJECT, truth))
+    return driver, out
+
+
+NAN = float("nan")
+ARM = list(SPEC.joint_names[:6])
+
+
+@pytest.mark.parametrize(("topic", "command", "fault"), [
+    (topics.MOBILE_TRAJECTORY, JointTrajectory(header=Header(0, 10**9), robot=ROBOT, trial=0, joint_names=ARM,
+                                               points=[JointTrajectoryPoint([NAN] * 6, [0.0] * 6, [0.0] * 6, 10**9)]),
+     "not finite"),
+    (topics.MOBILE_TRAJECTORY, JointTrajectory(header=Header(0, 10**9), robot=ROBOT, trial=0, joint_names=ARM,
+                                               points=[JointTrajectoryPoint([0.0, 3.0, 0.0, 0.0, 0.0, 0.0], [0.0] * 6,
+                                                                            [0.0] * 6, 10**9)]),
+     "beyond its limits"),
+    (topics.MOBILE_TRAJECTORY, JointTrajectory(header=Header(0, 10**9), robot=ROBOT, trial=0, joint_names=ARM[:5],
+                                               points=[]), "are not the arm's"),
+    (topics.MOBILE_BASE_GOAL, BaseGoal(header=Header(0, 10**9), robot=ROBOT, trial=0,
+                                       pose=Pose(Vector3(40.0, 0.0, 0.2))), "beyond 10 m"),
+    (topics.MOBILE_GRIPPER_COMMAND, GripperCommand(header=Header(0, 10**9), robot=ROBOT, trial=0, position=0.5,
+                                                   max_effort=20.0), "outside"),
+])
+def test_a_command_the_robot_cannot_execute_is_refused_and_the_next_trial_goes_on(topic, command, fault) -> None:
+    driver, _ = _driver_with_world()
+    out = list(driver.on_event(topic, command))
+    (refused,) = [e for t, e in out if t == topics.MOBILE_FAULT]
+    (result,) = [e for t, e in out if t == topics.MOBILE_RESULT]
+    assert fault in refused.reason and result.stage == "fault" and not result.success
+    assert not list(driver.on_event(topic, command))  # the trial's task is over: later commands are dropped
+    nxt = list(driver.on_event(topics.TRIAL, _trial_start(1, "J", 5 * 10**9)))
+    assert [e.header.stamp_ns for t, e in nxt if t == topics.MOBILE_JOINTS] == [5 * 10**9]

@@ -9,16 +9,19 @@ import numpy as np
 import pytest
 from rerun.chunk import ChunkStore, RrdReader
 
-from consumers.robots.execution import NAMES, ROBOT_FRAME
 from consumers.robots.manipulator import ARM_FORWARD, PLATFORM_HALF, SPEC
+from consumers.robots.mobile import ROBOT_FRAME
 from eventlog.files.writer import LogWriter
 from eventlog.view import convert
 from schemas import JointState, Pose, RobotCommand, Vector3, topics
+from producers.robots.mobile import NAMES
 from tests.view_logs import header
 
 ROBOT = "mobile_manipulator"
 BASES = [(0.0, 0.0, 0.0), (0.5, -0.2, math.pi / 2), (1.0, 0.3, -0.4)]
 ROOT = f"/world/robots/{ROBOT}"
+COMMAND = "eventlog/robot/mobile/command"
+"""Cartesian set-points (RobotCommand), which the view draws as targets."""
 
 
 @pytest.fixture(scope="module")
@@ -30,9 +33,9 @@ def store(tmp_path_factory: pytest.TempPathFactory) -> ChunkStore:
             q = [*base, *SPEC.home, 0.02, 0.02]
             w.write(topics.MOBILE_JOINTS, JointState(header=header(i, stamp, "world"), robot=ROBOT, names=list(NAMES),
                                                      position=q, velocity=[0.0] * len(q), effort=[0.0] * len(q)))
-            w.write(topics.MOBILE_COMMAND, RobotCommand(header=header(i, stamp, ROBOT_FRAME), robot=ROBOT,
+            w.write(COMMAND, RobotCommand(header=header(i, stamp, ROBOT_FRAME), robot=ROBOT,
                                                         kind="move_to", trial=0, target=Pose(Vector3(0.4, 0.0, 0.1))))
-        w.write(topics.MOBILE_COMMAND, RobotCommand(header=header(9, 4 * 10**8), robot=ROBOT, kind="close_gripper",
+        w.write(COMMAND, RobotCommand(header=header(9, 4 * 10**8), robot=ROBOT, kind="close_gripper",
                                                     trial=0, value=5.0))
     convert([folder / "robot.mcap"], folder / "robot.rrd")
     return RrdReader(folder / "robot.rrd").stream().collect()

@@ -1,6 +1,7 @@
-"""Simulated robots in pybullet: the laser experiment's mobile manipulator and the teach experiment's arm."""
+"""Robot planners: from grasps and the robots' reported state to command events (the robots themselves, simulated
+or real, are drivers on the bus: producers/robots/)."""
 
-from .mobile import MobileGrasp
-from .teach_arm import TeachArm
+from .mobile import MobilePlanner
+from .teach_arm import TeachArmPlanner
 
-__all__ = ["MobileGrasp", "TeachArm"]
+__all__ = ["MobilePlanner", "TeachArmPlanner"]

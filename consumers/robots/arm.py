@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from ..laser.transforms import homogeneous, matrix_quaternion, rotation_vector
+from schemas.conventions.rotations import matrix_quaternion, rotation_vector
+from schemas.conventions.transforms import homogeneous
 
 HAND_IN_G = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 """The hand axes in Sigma_G: hand x = -y_G, hand y = x_G, hand z = z_G."""

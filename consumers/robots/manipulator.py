@@ -16,9 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 
-from producers.scenes.objects import yaw_quaternion
+from schemas.conventions.rotations import xyzw, yaw_matrix, yaw_quaternion
+from schemas.conventions.transforms import homogeneous
 
-from ..laser.transforms import homogeneous
 from .arm import Arm, ArmSpec
 from .sim import connect, disconnect
 
@@ -44,6 +44,8 @@ _LINKS = (
     (6, (0.0, 0.0, 0.03), pb.JOINT_PRISMATIC, (0, -1, 0), pb.GEOM_BOX, (0.01, 0.006, 0.035), (0, -0.006, 0.035), 0.05),
 )
 FINGER_LINKS = (6, 7)
+BASE_JOINT_NAMES = ("base_x", "base_y", "base_yaw")
+"""The base pose (x, y, yaw) as the first three joints of the robot's JointState."""
 SPEC = ArmSpec(
     arm_joints=(0, 1, 2, 3, 4, 5), finger_joints=FINGER_LINKS, hand_link=5, tool_offset=TOOL_OFFSET,
     finger_travel=FINGER_TRAVEL, home=(0.0, -0.3, 2.2, 0.0, 1.2, 0.0),
@@ -73,19 +75,14 @@ def finger_corners(opening: float) -> np.ndarray:
 def robot_frame(base: Sequence[float]) -> np.ndarray:
     """Sigma_R in the world as a 4x4 transform for a base pose (x, y, yaw)."""
     x, y, yaw = base
-    return homogeneous(yaw_rotation(yaw), np.array([x, y, MOUNT_HEIGHT]))
-
-
-def yaw_rotation(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return homogeneous(yaw_matrix(yaw), np.array([x, y, MOUNT_HEIGHT]))
 
 
 def footprint(base: Sequence[float]) -> np.ndarray:
     """The platform's four floor corners (4, 2) in the world for a base pose (x, y, yaw)."""
     hx, hy = PLATFORM_HALF[0], PLATFORM_HALF[1]
     local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]]) - [ARM_FORWARD, 0.0]
-    return local @ yaw_rotation(base[2])[:2, :2].T + [base[0], base[1]]
+    return local @ yaw_matrix(base[2])[:2, :2].T + [base[0], base[1]]
 
 
 class MobileManipulator(Arm):
@@ -124,7 +121,7 @@ class MobileManipulator(Arm):
         """Put the base at (x, y, yaw): Sigma_R over (x, y), heading yaw."""
         x, y, yaw = base
         centre = np.array([x, y, PLATFORM_HALF[2]]) - ARM_FORWARD * np.array([math.cos(yaw), math.sin(yaw), 0.0])
-        self.set_base(centre.tolist(), list(yaw_quaternion(yaw)))
+        self.set_base(centre.tolist(), list(xyzw(yaw_quaternion(yaw))))
 
 
 @functools.cache

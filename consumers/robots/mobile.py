@@ -1,133 +1,190 @@
-"""The mobile manipulator of the laser experiment: grasp pose -> drive, IK, approach, close, lift.
+"""The mobile manipulator's planner (laser experiment): grasp pose + the robot's reported state -> commands.
 
-Planning (base pose, Eq. 3 and 4, IK) sees only the laser grasp pose and the pan-tilt pose, in a
-pybullet client holding nothing but the arm; the world it acts in is a second client rebuilt for
-each trial from the trial's ObjectTruth. One result per grasp event, with the reason on failure.
+Planning (base pose, Eq. 3 and 4, IK) sees only the laser grasp pose, the pan-tilt pose and what the robot
+reports: its base pose and arm joints (JointState), and at the end of the task its TaskResult. The commands go
+to the robot as events (a base goal, the pre-shape, three joint trajectories, closing the gripper); the robot
+(a simulated driver in producers/robots/, or a real one) executes them in the world. One LaserGraspResult per
+grasp event, from the plan and the robot's report, with the reason on failure.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 import msgspec
 import numpy as np
 
-from producers.scenes.objects import OBJECTS
-from schemas import Event, FrameTransform, JointState, ObjectTruth, RobotCommand, TrialStart, topics
+from schemas import (
+    BaseGoal,
+    Event,
+    FrameTransform,
+    GripperCommand,
+    JointState,
+    JointTrajectory,
+    TaskResult,
+    TrialStart,
+    topics,
+)
+from schemas.conventions.transforms import checked_transform, matrix_pose, pose_matrix
 from schemas.laser import LaserGrasp, LaserGraspResult
 
 from ..base import Consumer, Output
-from ..laser.transforms import checked_transform, matrix_pose, pose_matrix
-from ..seeding import seeded_rng
-from .execution import NAMES, Outcome, WorldRun
-from .manipulator import MobileManipulator
+from .manipulator import BASE_JOINT_NAMES, SPEC, MobileManipulator, robot_frame
 from .planning import MobileParams, Plan, plan_grasp
 from .sim import connect, disconnect
+from .trajectory import min_jerk_points
 
 ROBOT = "mobile_manipulator"
+ROBOT_FRAME = "mobile_base"
+"""Sigma_R, the frame of the arm targets."""
+STAGES = {"reach": "reach", "approach": "approach", "grasp": "grasp", "lift": "lift", "hold": "lift",
+          "done": "done", "fault": "robot", "idle": "robot"}
+"""The robot's TaskResult stage -> the stage a laser trial ended in."""
 
 
-class MobileGrasp(Consumer):
-    """Executes every laser grasp instruction on a simulated mobile manipulator and reports the result."""
+@dataclass(frozen=True)
+class _Task:
+    grasp: LaserGrasp
+    plan: Plan
 
-    name = "laser.robot"
-    version = "1"
+
+class MobilePlanner(Consumer):
+    """Plans every laser grasp instruction for the mobile manipulator and reports each trial's result."""
+
+    name = "laser.planner"
+    version = "2"
     Params = MobileParams
-    inputs = (topics.TRIAL, topics.LASER_POSE, topics.TRUTH_OBJECT, topics.LASER_GRASP)
-    outputs = {topics.MOBILE_COMMAND: RobotCommand, topics.MOBILE_JOINTS: JointState,
-               topics.LASER_RESULT: LaserGraspResult}
+    inputs = (topics.TRIAL, topics.LASER_POSE, topics.LASER_GRASP, topics.MOBILE_JOINTS, topics.MOBILE_RESULT)
+    outputs = {topics.MOBILE_BASE_GOAL: BaseGoal, topics.MOBILE_GRIPPER_COMMAND: GripperCommand,
+               topics.MOBILE_TRAJECTORY: JointTrajectory, topics.LASER_RESULT: LaserGraspResult}
 
     def __init__(self, params: msgspec.Struct | None = None, files: Mapping[str, bytes] | None = None) -> None:
         super().__init__(params, files)
         self._world_from_laser: np.ndarray | None = None
-        self._truth: dict[int, ObjectTruth] = {}
-        self._pending: dict[int, list[LaserGrasp]] = {}
-        self._planner_client: int | None = None
-        self._planner: MobileManipulator | None = None
-        self._world_client: int | None = None
+        self._state: JointState | None = None
+        self._tasks: dict[int, _Task] = {}
+        """Planned trials waiting for the robot's result."""
+        self._client: int | None = None
+        self._arm: MobileManipulator | None = None
 
     def on_event(self, topic: str, event: Event) -> Iterable[Output]:
         if isinstance(event, FrameTransform):
             self._world_from_laser = checked_transform(event)
+        elif isinstance(event, JointState) and event.robot == ROBOT:
+            self._state = event
         elif isinstance(event, TrialStart):
-            return self._flush(before=event.trial)
-        elif isinstance(event, ObjectTruth):
-            self._truth[event.trial] = event
-            return [out for grasp in self._pending.pop(event.trial, []) for out in self._run(grasp)]
+            return self._unanswered(lambda trial: trial != event.trial, event.header.stamp_ns)
         elif isinstance(event, LaserGrasp):
-            if event.found and event.trial not in self._truth:
-                self._pending.setdefault(event.trial, []).append(event)
-                return ()
-            return self._run(event)
+            return self._plan(event)
+        elif isinstance(event, TaskResult) and event.robot == ROBOT and event.trial in self._tasks:
+            task = self._tasks.pop(event.trial)
+            return [self._result(task.grasp, task.plan, event.header.stamp_ns, *_judged(event, self.params), event)]
         return ()
 
     def finish(self) -> Iterable[Output]:
-        outputs = self._flush(before=None)
-        disconnect(self._planner_client)
-        disconnect(self._world_client)
-        self._planner_client = self._world_client = self._planner = None
+        stamp = max([0, *(t.grasp.header.stamp_ns for t in self._tasks.values())])
+        outputs = self._unanswered(lambda _: True, stamp)
+        disconnect(self._client)
+        self._client = self._arm = None
         return outputs
 
     def __del__(self) -> None:
-        disconnect(getattr(self, "_planner_client", None))
-        disconnect(getattr(self, "_world_client", None))
+        disconnect(getattr(self, "_client", None))
 
-    def _flush(self, before: int | None) -> list[Output]:
-        """Results for waiting grasps whose trial is over and never got its object truth."""
-        outputs: list[Output] = []
-        for trial in sorted(t for t in self._pending if before is None or t != before):
-            for grasp in self._pending.pop(trial):
-                outputs.append(self._result(grasp, Outcome(reason="no object truth for this trial: no world to act in",
-                                                           stage="instruction"), Plan(False), 0))
-        return outputs
+    def _unanswered(self, which, stamp_ns: int) -> list[Output]:
+        """Results for planned trials the robot never reported on (which(trial) picks them)."""
+        gone = sorted(t for t in self._tasks if which(t))
+        return [self._result(task.grasp, task.plan, max(stamp_ns, task.grasp.header.stamp_ns), False,
+                             f"no robot result: the robot reported nothing on {topics.MOBILE_RESULT} for this trial",
+                             "robot") for task in (self._tasks.pop(t) for t in gone)]
 
-    def _run(self, grasp: LaserGrasp) -> list[Output]:
+    def _plan(self, grasp: LaserGrasp) -> list[Output]:
         t0 = grasp.header.stamp_ns
         if not grasp.found:
-            return [self._result(grasp, Outcome(reason=grasp.reason, stage="instruction"),
-                                 Plan(False), t0)]
+            return [self._result(grasp, Plan(False), t0, False, grasp.reason, "instruction")]
         if self._world_from_laser is None:
-            return [self._result(grasp, Outcome(reason="the pan-tilt pose is unknown (no laser pose event)",
-                                                stage="instruction"), Plan(False), t0)]
-        plan = plan_grasp(self._planning_arm(), pose_matrix(grasp.pose), self._world_from_laser, self.params)
+            return [self._result(grasp, Plan(False), t0, False, "the pan-tilt pose is unknown (no laser pose event)",
+                                 "instruction")]
+        state = self._robot_state()
+        if isinstance(state, str):
+            return [self._result(grasp, Plan(False), t0, False, state, "instruction")]
+        base, q = state
+        plan = plan_grasp(self._planning_arm(), pose_matrix(grasp.pose), self._world_from_laser, self.params, base)
         if not plan.found:
-            return [self._result(grasp, Outcome(reason=plan.reason, stage=plan.stage), plan, t0)]
-        truth = self._truth[grasp.trial]
-        if truth.object_id not in OBJECTS:
-            return [self._result(grasp, Outcome(reason=f"unknown object {truth.object_id!r} in the truth: no world "
-                                                       "to act in", stage="instruction"), plan, t0)]
-        if self._world_client is None:
-            self._world_client = connect(self.params.time_step_s)
-        rng = seeded_rng(self.params.seed, grasp.trial)
-        outcome = WorldRun(self._world_client, self.params, truth, rng).execute(plan)
-        outputs: list[Output] = []
-        for c in outcome.commands:
-            target = None if c.target is None else matrix_pose(c.target)
-            outputs.append((topics.MOBILE_COMMAND, RobotCommand(
-                header=self.header(topics.MOBILE_COMMAND, t0 + c.t_ns, c.frame), robot=ROBOT, kind=c.kind,
-                trial=grasp.trial, target=target, value=c.value)))
-        for s in outcome.samples:
-            outputs.append((topics.MOBILE_JOINTS, JointState(
-                header=self.header(topics.MOBILE_JOINTS, t0 + s.t_ns, "world"), robot=ROBOT, names=list(NAMES),
-                position=s.position, velocity=s.velocity, effort=s.effort)))
-        outputs.append(self._result(grasp, outcome, plan, t0 + round(outcome.duration_s * 1e9)))
-        return outputs
+            return [self._result(grasp, plan, t0, False, plan.reason, plan.stage)]
+        self._tasks[grasp.trial] = _Task(grasp, plan)
+        return self._commands(grasp, plan, q)
+
+    def _robot_state(self) -> tuple[tuple[float, float, float], np.ndarray] | str:
+        """The base pose and arm joints the robot last reported, or why there are none."""
+        names = [*BASE_JOINT_NAMES, *SPEC.joint_names]
+        if self._state is None:
+            return f"no robot state: nothing on {topics.MOBILE_JOINTS} before the grasp, so no plan"
+        values = dict(zip(self._state.names, self._state.position))
+        missing = [n for n in names if n not in values]
+        if missing or not all(math.isfinite(values[n]) for n in names):
+            return f"bad robot state on {topics.MOBILE_JOINTS}: joints {', '.join(missing) or 'not finite'}"
+        base = tuple(float(values[n]) for n in BASE_JOINT_NAMES)
+        return base, np.array([values[n] for n in SPEC.joint_names[:len(SPEC.arm_joints)]])
+
+    def _commands(self, grasp: LaserGrasp, plan: Plan, q: np.ndarray) -> list[Output]:
+        """Drive, pre-shape, pre-grasp, approach, close, lift: the robot runs them in this order."""
+        p, trial, t0 = self.params, grasp.trial, grasp.header.stamp_ns
+        rate = p.trajectory_hz
+        joints = list(SPEC.joint_names[:len(SPEC.arm_joints)])
+        home_to_pre = max(float(np.max(np.abs(plan.pregrasp - q))) / p.joint_speed_radps, 0.5)
+
+        def trajectory(purpose: str, path: list[np.ndarray], seconds: float, guarded: bool, last: bool = False):
+            return topics.MOBILE_TRAJECTORY, JointTrajectory(
+                header=self.header(topics.MOBILE_TRAJECTORY, t0, ROBOT_FRAME), robot=ROBOT, trial=trial,
+                joint_names=joints, points=min_jerk_points(path, seconds, rate), purpose=purpose, guarded=guarded,
+                last=last)
+
+        def gripper(**kwargs) -> Output:
+            return topics.MOBILE_GRIPPER_COMMAND, GripperCommand(
+                header=self.header(topics.MOBILE_GRIPPER_COMMAND, t0), robot=ROBOT, trial=trial,
+                max_effort=p.grip_force_n, **kwargs)
+
+        return [
+            (topics.MOBILE_BASE_GOAL, BaseGoal(header=self.header(topics.MOBILE_BASE_GOAL, t0, "world"), robot=ROBOT,
+                                               trial=trial, pose=matrix_pose(robot_frame(plan.base)))),
+            gripper(position=2.0 * plan.opening),
+            trajectory("pregrasp", [q, plan.pregrasp], home_to_pre, guarded=True),
+            trajectory("approach", [plan.pregrasp, *plan.approach], p.pregrasp_m / p.approach_speed_mps, guarded=True),
+            gripper(close=True, stop_load_n=p.load_threshold_n),
+            trajectory("lift", [plan.approach[-1], *plan.lift], p.lift_m / p.lift_speed_mps, guarded=False, last=True),
+        ]
 
     def _planning_arm(self) -> MobileManipulator:
-        if self._planner is None:
-            self._planner_client = connect(self.params.time_step_s)
-            self._planner = MobileManipulator(self._planner_client)
-        return self._planner
+        if self._arm is None:
+            self._client = connect(0.005)
+            self._arm = MobileManipulator(self._client)
+        return self._arm
 
-    def _result(self, grasp: LaserGrasp, outcome: Outcome, plan: Plan, stamp_ns: int) -> Output:
+    def _result(self, grasp: LaserGrasp, plan: Plan, stamp_ns: int, success: bool, reason: str, stage: str,
+                robot: TaskResult | None = None) -> Output:
         ik = plan.grasp
         return topics.LASER_RESULT, LaserGraspResult(
             header=self.header(topics.LASER_RESULT, stamp_ns, "world"), trial=grasp.trial,
-            object_id=grasp.object_id or (self._truth[grasp.trial].object_id if grasp.trial in self._truth else ""),
-            mode=grasp.mode, success=outcome.success, reason=outcome.reason, stage=outcome.stage,
+            object_id=grasp.object_id, mode=grasp.mode, success=success, reason=reason, stage=stage,
             base_travel_m=plan.travel, reach_distance_m=plan.reach_distance, max_reach_m=plan.max_reach,
             ik_position_error_m=0.0 if ik is None else ik.position_error,
             ik_orientation_error_rad=0.0 if ik is None else ik.orientation_error,
-            grip_width_m=outcome.grip_width, grip_load_n=outcome.grip_load, object_lift_m=outcome.lift,
-            duration_s=outcome.duration_s,
+            grip_width_m=0.0 if robot is None else robot.grip_width_m,
+            grip_load_n=0.0 if robot is None else robot.grip_load_n,
+            object_lift_m=0.0 if robot is None else robot.object_lift_m,
+            duration_s=0.0 if robot is None else robot.duration_s,
         )
+
+
+def _judged(result: TaskResult, params: MobileParams) -> tuple[bool, str, str]:
+    """(success, reason, stage) of a trial from the robot's report: it held the object and lifted it far enough."""
+    stage = STAGES.get(result.stage, "robot")
+    if not result.success:
+        return False, result.reason, stage
+    if result.object_lift_m < params.min_lift_share * params.lift_m:
+        return False, f"not lifted: the object rose only {result.object_lift_m * 100:.1f} cm", "lift"
+    return True, "", "done"
+

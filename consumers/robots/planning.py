@@ -3,7 +3,8 @@
 Shintani et al. 2021, Sec. 3.6: the base moves until the gripper can reach the target, Eq. (3)
 max ||R p_G(q)|| > |PT r_Obj - PT p_R|; the target is expressed in the robot frame, Eq. (4)
 R r_Obj = PT T_R^-1 PT r_Obj, with R R_G = PT T_R^-1 PT R_Obj; then q = IK(R R_G, R p_G).
-The planner's client holds only the arm, its base put at each candidate pose it believes in.
+The planner's client holds only the arm, its base put at each candidate pose it believes in; the base starts
+where the robot last reported it (its JointState's base joints).
 """
 
 from __future__ import annotations
@@ -15,10 +16,9 @@ from dataclasses import dataclass, field
 import msgspec
 import numpy as np
 
-from producers.scenes.laser_layout import ROBOT_BASE, TABLE_CENTRE, TABLE_SIZE
-from producers.scenes.objects import TABLE_HEIGHT
+from schemas.conventions.transforms import homogeneous, inverse
+from schemas.layout import LASER_TABLE_CENTRE, LASER_TABLE_SIZE, TABLE_HEIGHT
 
-from ..laser.transforms import homogeneous, inverse
 from .arm import IkSolution
 from .manipulator import MobileManipulator, finger_corners, footprint, max_reach, robot_frame
 
@@ -27,50 +27,41 @@ FLIP_X = np.diag([-1.0, -1.0, 1.0])
 
 
 class MobileParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    """Mobile manipulator parameters. Paper figures: object about 50 cm from the robot, lift about
-    40 cm (Shintani et al. 2021, Sec. 4.1; shared/sensor-facts.md); the rest are modelling choices."""
+    """Mobile grasp planning parameters. Paper figures: object about 50 cm from the robot, lift about 40 cm
+    (Shintani et al. 2021, Sec. 4.1; shared/sensor-facts.md); the rest are modelling choices."""
 
-    seed: int = 0
-    """Seeds the base's self-localisation error; each trial draws from SeedSequence([seed, trial])."""
-    time_step_s: float = 0.005
-    """200 Hz physics (pybullet's default is 240 Hz): a whole number of steps per JointState sample and per
-    nanosecond stamp."""
-    joint_state_hz: float = 50.0
-    start: tuple[float, float, float] = (ROBOT_BASE[0], ROBOT_BASE[1], 0.0)
-    """Base pose (x, y, yaw) in the world where every trial starts (producers/scenes/laser_layout.py)."""
     standoffs_m: tuple[float, ...] = (0.5, 0.42, 0.58)
     bearing_step_deg: float = 15.0
     """Base poses are tried around the target in these steps, nearest the preferred bearing first."""
     max_travel_m: float = 4.0
-    table_centre: tuple[float, float] = TABLE_CENTRE
-    table_size: tuple[float, float] = TABLE_SIZE
+    table_centre: tuple[float, float] = LASER_TABLE_CENTRE
+    table_size: tuple[float, float] = LASER_TABLE_SIZE
     table_height: float = TABLE_HEIGHT
-    """The room map: the table the base must not drive into and the fingers must clear
-    (producers/scenes/objects.py)."""
+    """The room map: the table the base must not drive into and the fingers must clear (schemas/layout.py)."""
     finger_clearance_m: float = 0.005
     clearance_m: float = 0.05
     pregrasp_m: float = 0.12
     lift_m: float = 0.40
     ik_position_tol_m: float = 0.01
     ik_orientation_tol_deg: float = 5.0
-    drive_speed_mps: float = 0.4
-    turn_speed_radps: float = 1.0
     joint_speed_radps: float = 1.0
     approach_speed_mps: float = 0.08
     lift_speed_mps: float = 0.15
-    close_speed_mps: float = 0.04
+    trajectory_hz: float = 50.0
+    """Points per second of the joint trajectories sent to the robot."""
     grip_force_n: float = 20.0
-    """Finger motor force limit (the Panda URDF's finger effort)."""
+    """Finger motor force limit (the gripper's finger effort)."""
     load_threshold_n: float = 12.0
     """Finger motor load at which closing stops (paper Sec. 3.6: "exceeds a fixed value")."""
-    localisation_sigma_m: float = 0.0
-    localisation_sigma_deg: float = 0.0
     min_lift_share: float = 0.5
     """The object must rise at least this share of the lift to count as lifted."""
-    lift_solver_iterations: int = 30
-    """Constraint-solver iterations while lifting and holding (50 before, sim.py): the closing fingers' motor
-    load is read with the solver fully iterated; a held object's few contacts settle with fewer (the 36
-    laser trials of seed 1 with 2 users: the same 28 grasped, lifts within 2.4 cm of those at 50)."""
+
+    def __post_init__(self) -> None:
+        positive = {k: getattr(self, k) for k in ("bearing_step_deg", "joint_speed_radps", "approach_speed_mps",
+                                                  "lift_speed_mps", "trajectory_hz", "grip_force_n", "lift_m")}
+        bad = [k for k, v in positive.items() if not (math.isfinite(v) and v > 0.0)]
+        if bad or not all(math.isfinite(v) and v > 0.0 for v in self.standoffs_m) or not self.standoffs_m:
+            raise ValueError(f"{', '.join(bad) or 'standoffs_m'} must be finite and above 0")
 
 
 @dataclass(frozen=True)
@@ -95,7 +86,8 @@ class Plan:
     """Joint waypoints from the grasp straight up by ``lift_m``."""
 
 
-def base_candidates(grasp_world: np.ndarray, params: MobileParams) -> list[tuple[float, float, float]]:
+def base_candidates(grasp_world: np.ndarray, params: MobileParams, start: tuple[float, float, float]
+                    ) -> list[tuple[float, float, float]]:
     """Base poses to try, the start pose first (no driving), then poses around the target facing it
     at the paper's ~50 cm and the other standoffs, nearest the start first."""
     target = grasp_world[:3, 3]
@@ -106,8 +98,8 @@ def base_candidates(grasp_world: np.ndarray, params: MobileParams) -> list[tuple
         for standoff in params.standoffs_m:
             x, y = target[0] + standoff * math.cos(bearing), target[1] + standoff * math.sin(bearing)
             ring.append((x, y, math.atan2(target[1] - y, target[0] - x)))
-    ring.sort(key=lambda b: (round(math.hypot(b[0] - params.start[0], b[1] - params.start[1]), 9), b))
-    return [tuple(params.start), *ring]
+    ring.sort(key=lambda b: (round(math.hypot(b[0] - start[0], b[1] - start[1]), 9), b))
+    return [tuple(start), *ring]
 
 
 def clear_of_table(base: Sequence[float], params: MobileParams) -> bool:
@@ -140,15 +132,15 @@ def preshape(grasp_world: np.ndarray, params: MobileParams, travel: float) -> fl
 
 
 def plan_grasp(arm: MobileManipulator, grasp_laser: np.ndarray, world_from_laser: np.ndarray,
-               params: MobileParams) -> Plan:
+               params: MobileParams, start: tuple[float, float, float]) -> Plan:
     """Choose a base pose satisfying Eq. (3), joint paths for the pre-grasp, approach and lift, and the
-    pre-shape opening; ``grasp_laser`` is Gp and R_Obj (4x4) in Sigma_PT."""
+    pre-shape opening; ``grasp_laser`` is Gp and R_Obj (4x4) in Sigma_PT, ``start`` the base pose (x, y, yaw)."""
     grasp_world = world_from_laser @ grasp_laser
     opening = preshape(grasp_world, params, arm.spec.finger_travel)
     reach = max_reach()
     first: tuple[tuple[float, float, float], float] | None = None
     best: IkSolution | None = None
-    for base, laser_from_robot, distance, travel in _reachable(grasp_laser, world_from_laser, params, reach):
+    for base, laser_from_robot, distance, travel in _reachable(grasp_laser, world_from_laser, params, reach, start):
         first = first or (base, distance)
         grasp_robot = inverse(laser_from_robot) @ grasp_laser  # Eq. (4)
         arm.drive_to(base)
@@ -162,7 +154,7 @@ def plan_grasp(arm: MobileManipulator, grasp_laser: np.ndarray, world_from_laser
             if best is None or paths.position_error < best.position_error:
                 best = paths
     if first is None:
-        nearest = min(distance for _, _, distance in _distances(grasp_laser, world_from_laser, params))
+        nearest = min(distance for _, _, distance in _distances(grasp_laser, world_from_laser, params, start))
         return Plan(False, f"out of reach: no base pose clear of the table within {params.max_travel_m:.1f} m "
                            f"brings the target within {reach:.2f} m (nearest {nearest:.2f} m)", max_reach=reach)
     return Plan(False, f"IK failed: no joint solution within {params.ik_position_tol_m * 100:.0f} cm and "
@@ -171,22 +163,23 @@ def plan_grasp(arm: MobileManipulator, grasp_laser: np.ndarray, world_from_laser
                 stage="ik", base=first[0], max_reach=reach, reach_distance=first[1])
 
 
-def _distances(grasp_laser: np.ndarray, world_from_laser: np.ndarray, params: MobileParams
-               ) -> Iterator[tuple[tuple[float, float, float], np.ndarray, float]]:
+def _distances(grasp_laser: np.ndarray, world_from_laser: np.ndarray, params: MobileParams,
+               start: tuple[float, float, float]) -> Iterator[tuple[tuple[float, float, float], np.ndarray, float]]:
     """Every candidate base pose, in the order tried, with Sigma_R in Sigma_PT and the distance
     |PT r_Obj - PT p_R| of Eq. (3)."""
     laser_from_world = inverse(world_from_laser)
-    for base in base_candidates(world_from_laser @ grasp_laser, params):
+    for base in base_candidates(world_from_laser @ grasp_laser, params, start):
         laser_from_robot = laser_from_world @ robot_frame(base)
         yield base, laser_from_robot, float(np.linalg.norm(grasp_laser[:3, 3] - laser_from_robot[:3, 3]))
 
 
-def _reachable(grasp_laser: np.ndarray, world_from_laser: np.ndarray, params: MobileParams, reach: float
+def _reachable(grasp_laser: np.ndarray, world_from_laser: np.ndarray, params: MobileParams, reach: float,
+               start: tuple[float, float, float]
                ) -> Iterator[tuple[tuple[float, float, float], np.ndarray, float, float]]:
     """The base poses satisfying Eq. (3) within the travel limit and clear of the table, in the order
     tried, each with Sigma_R in Sigma_PT, the Eq. (3) distance and the travel from the start."""
-    for base, laser_from_robot, distance in _distances(grasp_laser, world_from_laser, params):
-        travel = math.hypot(base[0] - params.start[0], base[1] - params.start[1])
+    for base, laser_from_robot, distance in _distances(grasp_laser, world_from_laser, params, start):
+        travel = math.hypot(base[0] - start[0], base[1] - start[1])
         if distance < reach and travel <= params.max_travel_m and clear_of_table(base, params):
             yield base, laser_from_robot, distance, travel
 

@@ -85,19 +85,16 @@ def record(
 
 
 def record_scenario(options: ScenarioArgs, output: Path, realtime: bool, zenoh_args: ZenohArgs) -> None:
-    """Run a scenario's producers into a recorder and print what was recorded; the producers' session
-    listens and connects where told, so other subscribers see the experiment too."""
-    from eventlog.runtime.recording import record_session
-    from eventlog.runtime.scenarios import scenario_events
+    """Run a scenario's producers, planners and simulated robots into a recorder and print what was recorded;
+    the producers' session listens and connects where told, so other subscribers see the experiment too."""
+    from eventlog.runtime.scenarios import record_scenario as record_loop
 
     options.check()
     where = f", published on {', '.join(zenoh_args.listen + zenoh_args.connect)}" if \
         zenoh_args.listen or zenoh_args.connect else ""
     err.print(f"recording scenario {options.scenario} (seed {options.seed}, starting "
               f"{options.metadata()['start_time']}) into {output}{where}")
-    report = record_session(scenario_events(options), output, scenario=options.scenario, seed=options.seed,
-                            extra=options.metadata(), realtime=realtime, zenoh_args=zenoh_args,
-                            stop=stop_on_signals())
+    report = record_loop(options, output, realtime=realtime, zenoh_args=zenoh_args, stop=stop_on_signals())
     print_recording(output, report.recorded)
     err.print(f"{report.simulated_s:.1f} simulated s in {report.wall_s:.1f} s wall")
     if report.producer_error:

@@ -13,9 +13,9 @@ from eventlog.cli.console import err
 from eventlog.errors import EventlogError
 from eventlog.files.reader import LogReader
 from eventlog.runtime.consumer_specs import specs_for
-from eventlog.runtime.recording import SessionReport, record_session
+from eventlog.runtime.recording import SessionReport
 from eventlog.runtime.replay import replay_file
-from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
+from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
 from schemas import Event
 
 
@@ -75,8 +75,7 @@ def record_and_replay(args: ScenarioArgs, directory: Path, name: str,
     err.print(f"recording {args.scenario} (seed {args.seed}) over zenoh into {recording}")
     partial = recording.with_name(f".{recording.name}.partial")
     partial.unlink(missing_ok=True)
-    report = record_session(scenario_events(args), partial, scenario=args.scenario, seed=args.seed,
-                            extra=args.metadata())
+    report = record_scenario(args, partial)
     partial.replace(recording)
     if report.producer_error:
         raise EventlogError(f"a producer failed ({report.producer_error}); what it made is in {recording}")

@@ -18,9 +18,8 @@ from eventlog.errors import EventlogError
 from eventlog.files.reader import LogReader
 from eventlog.runtime.consumer_specs import PROJECT_ROOT, specs_for
 from eventlog.runtime.diff import TopicDiff, diff_logs
-from eventlog.runtime.recording import record_session
 from eventlog.runtime.replay import replay_file
-from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
+from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
 
 RECORDINGS = PROJECT_ROOT / "recordings"
 MANIFEST = RECORDINGS / "goldens.json"
@@ -61,8 +60,7 @@ def replay_golden(golden: Golden, output: Path, settings: dict[str, dict[str, ob
 def update(golden: Golden, *, record: bool = True) -> None:
     """Record the golden again from its seed (unless ``record`` is False), then its expected results."""
     if record:
-        report = record_session(scenario_events(golden.args), golden.recording.with_suffix(".partial"),
-                                scenario=golden.args.scenario, seed=golden.args.seed, extra=golden.args.metadata())
+        report = record_scenario(golden.args, golden.recording.with_suffix(".partial"))
         if report.producer_error:
             raise EventlogError(f"golden {golden.name}: a producer failed: {report.producer_error}")
         golden.recording.with_suffix(".partial").replace(golden.recording)

@@ -1,4 +1,4 @@
-"""Consumers run live: subscribe to their inputs on zenoh, publish their outputs back on the bus."""
+"""Consumers (or simulated robots) run live: subscribe to their inputs on zenoh, publish their outputs back."""
 
 from __future__ import annotations
 
@@ -8,58 +8,87 @@ from collections.abc import Sequence
 
 import zenoh
 
-from eventlog.bus.session import EventPublisher, schema_of, seq_of_sample
+from consumers import ConsumerGraph
+from eventlog.bus.session import KEY_ROOT, EventPublisher, schema_of, seq_of_sample
 from eventlog.files.codec import PROTOBUF, decode
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from schemas import Event
 
+READY_PREFIX = "_eventlog/ready"
+"""A live graph declares a liveliness token ``_eventlog/ready/<name>`` once its subscribers are in place."""
+
+Received = tuple[str, str, str, int | None, bytes]
+"""(topic, encoding, schema, seq, payload) of a sample; seq None for a protobuf sample without its attachment."""
+
+
+def received(sample: zenoh.Sample) -> Received:
+    """What decoding a sample needs, taken off it in the subscriber's callback."""
+    encoding, schema = schema_of(sample.encoding)
+    try:
+        seq = seq_of_sample(sample) if encoding == PROTOBUF else 0
+    except ValueError:
+        seq = None
+    return str(sample.key_expr), encoding, schema, seq, sample.payload.to_bytes()
+
+
+def decoded(sample: Received) -> Event | None:
+    """The event of a received sample, or None when it does not decode as one."""
+    _, encoding, schema, seq, payload = sample
+    try:
+        event = None if seq is None else decode(schema, payload, encoding, seq)
+    except ValueError:  # msgspec.DecodeError is one
+        return None
+    return event if isinstance(event, Event) else None
+
 
 def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: threading.Event) -> dict[str, int]:
-    """Feed the graph every event on its input topics until ``stop``; return counts in and out.
+    """Feed the graph every event on its input topics until ``stop``; return counts in and out."""
+    return serve(session, build_graph(specs), stop)
 
-    Events are fed one at a time from a single thread, in the order they arrive.
-    """
+
+def serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str = "") -> dict[str, int]:
+    """Feed ``graph`` every event on its input topics until ``stop``, then what is still queued, then its end;
+    return counts in and out. Events are fed one at a time from this thread, in the order they arrive. With a
+    ``name``, a liveliness token under READY_PREFIX says when the subscribers are in place."""
     with consumer_errors():
-        return _run(session, specs, stop)
+        return _serve(session, graph, stop, name)
 
 
-def _run(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: threading.Event) -> dict[str, int]:
-    graph = build_graph(specs)
-    inbox: queue.Queue[tuple[str, str, str, int | None, bytes]] = queue.Queue()
+def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str) -> dict[str, int]:
+    inbox: queue.Queue[Received] = queue.Queue()
     publisher = EventPublisher(session)
+    inputs = graph.inputs
 
-    def receive(sample: zenoh.Sample) -> None:
-        encoding, schema = schema_of(sample.encoding)
-        try:
-            seq = seq_of_sample(sample) if encoding == PROTOBUF else 0
-        except ValueError:
-            seq = None
-        inbox.put((str(sample.key_expr), encoding, schema, seq, sample.payload.to_bytes()))
+    def take(sample: zenoh.Sample) -> None:
+        if str(sample.key_expr) in inputs:
+            inbox.put(received(sample))
 
-    subscribers = [session.declare_subscriber(topic, receive) for topic in sorted(graph.inputs)]
+    # One subscriber for all inputs: zenoh keeps one publisher's order within a subscriber, not across several.
+    subscriber = session.declare_subscriber(KEY_ROOT, take)
+    token = session.liveliness().declare_token(f"{READY_PREFIX}/{name}") if name else None
     counts = {"in": 0, "out": 0, "undecodable": 0}
     try:
-        while not stop.is_set():
+        while True:
             try:
-                topic, encoding, schema, seq, payload = inbox.get(timeout=0.1)
+                sample = inbox.get(timeout=0.05)
             except queue.Empty:
+                if stop.is_set():
+                    break
                 continue
-            try:  # a protobuf sample without its seq attachment (None) is undecodable too
-                event = None if seq is None else decode(schema, payload, encoding, seq)
-            except ValueError:  # msgspec.DecodeError is one
-                event = None
-            if not isinstance(event, Event):
+            event = decoded(sample)
+            if event is None:
                 counts["undecodable"] += 1
                 continue
             counts["in"] += 1
-            for out_topic, derived in graph.feed(topic, event):
+            for out_topic, derived in graph.feed(sample[0], event):
                 publisher.publish(out_topic, derived)
                 counts["out"] += 1
         for out_topic, derived in graph.finish():
             publisher.publish(out_topic, derived)
             counts["out"] += 1
     finally:
-        for subscriber in subscribers:
-            subscriber.undeclare()
+        if token is not None:
+            token.undeclare()
+        subscriber.undeclare()
         publisher.close()
     return counts

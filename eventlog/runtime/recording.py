@@ -4,6 +4,13 @@ Without ``realtime`` the producers run as fast as the recorder takes their event
 over the bus (the recorder publishes how many samples it has taken, the publisher keeps at most a
 window in flight), not sleeps, so nothing is dropped. With ``realtime`` events go out at the pace
 of their simulated stamps.
+
+With a ``LiveLoop`` the loop closes over the bus: the planning consumers and the simulated robots run in
+sessions of their own beside the producers, so the recording holds the sensor events, the robots' commands
+and what the robots reported. The producers wait for the robot at both ends of a trial (``RobotGate``): after a
+trial's start until the robot reports its state, and after its last event until the robot reports the trial
+done, whose stamp is where the next trial may start. So no stage races another and no two trials' robot runs
+overlap.
 """
 
 from __future__ import annotations
@@ -16,14 +23,22 @@ from pathlib import Path
 
 import zenoh
 
+from consumers import ConsumerGraph
 from eventlog.bus.recorder import PROGRESS_KEY, Recorder, TopicStats
 from eventlog.bus.session import EventPublisher, ZenohArgs, free_endpoint, open_session
 from eventlog.errors import EventlogError
+from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph
+from eventlog.runtime.live import READY_PREFIX, decoded, received, serve
+from producers.robots import Driver
 from schemas import Event
 
 WINDOW = 64
 """Events in flight between producers and recorder before the producers wait."""
 CONNECT_TIMEOUT_S = 10.0
+ROBOT_TIMEOUT_S = 120.0
+"""Wall time the producers wait for a robot's report before the recording fails."""
+QUIET_S = 0.3
+"""The bus counts as drained once the recorder has taken nothing new for this long."""
 
 
 class FlowControl:
@@ -111,6 +126,120 @@ def publish(events: Iterable[tuple[str, Event]], publisher: EventPublisher, flow
     flow.wait(sent + flow.window)
 
 
+class RobotGate:
+    """Lets the producers wait for the robot: its state at a trial's start, its report that a trial is done."""
+
+    def __init__(self, state_topic: str, done_topic: str, timeout_s: float = ROBOT_TIMEOUT_S):
+        self.state_topic, self.done_topic, self.timeout_s = state_topic, done_topic, timeout_s
+        self._states: set[int] = set()
+        self._done: dict[int, int] = {}
+        self._changed = threading.Condition()
+        self._subscribers: list[zenoh.Subscriber] = []
+        self._stop: threading.Event | None = None
+
+    def attach(self, session: zenoh.Session, stop: threading.Event | None = None) -> None:
+        """Listen for the robot on ``session``; a set ``stop`` (a signal) ends every wait at once."""
+        self._stop = stop
+        self._subscribers = [session.declare_subscriber(self.state_topic, self._on_state),
+                             session.declare_subscriber(self.done_topic, self._on_done)]
+
+    def _on_state(self, sample: zenoh.Sample) -> None:
+        event = decoded(received(sample))
+        with self._changed:
+            if event is not None:
+                self._states.add(event.header.stamp_ns)
+            self._changed.notify_all()
+
+    def _on_done(self, sample: zenoh.Sample) -> None:
+        event = decoded(received(sample))
+        with self._changed:
+            if event is not None and isinstance(getattr(event, "trial", None), int):
+                self._done.setdefault(event.trial, event.header.stamp_ns)
+            self._changed.notify_all()
+
+    def ready(self, stamp_ns: int) -> None:
+        """Return once the robot has reported its state at ``stamp_ns`` (a trial's start)."""
+        self._wait(lambda: stamp_ns in self._states, f"the robot reported no state on {self.state_topic} "
+                                                     f"at the trial start {stamp_ns / 1e9:.3f} s")
+
+    def done(self, trial: int) -> int:
+        """The stamp at which the robot reported ``trial`` done, once it has (0 when stopped first)."""
+        self._wait(lambda: trial in self._done, f"nothing on {self.done_topic} says trial {trial} is done")
+        return self._done.get(trial, 0)
+
+    def _wait(self, condition, what: str) -> None:
+        deadline = time.monotonic() + self.timeout_s
+        with self._changed:
+            while not condition():
+                if self._stop is not None and self._stop.is_set():
+                    return
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise EventlogError(f"{what} within {self.timeout_s:.0f} s")
+                self._changed.wait(min(0.2, remaining))
+
+    def close(self) -> None:
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
+
+
+@dataclass
+class LiveLoop:
+    """The consumers and simulated robots that run beside the producers, and the gate the producers wait at."""
+
+    specs: list[ConsumerSpec]
+    drivers: list[Driver]
+    gate: RobotGate
+
+
+class _Node:
+    """One live graph in a zenoh session of its own, on a thread."""
+
+    def __init__(self, name: str, graph: ConsumerGraph, listen: str, connect: list[str]):
+        self.name = name
+        self.session = open_session([listen], connect)
+        self.stop = threading.Event()
+        self.counts: dict[str, int] = {}
+        self.error = ""
+        self.thread = threading.Thread(target=self._run, args=(graph,), name=f"eventlog-{name}", daemon=True)
+        self.thread.start()
+
+    def _run(self, graph: ConsumerGraph) -> None:
+        try:
+            self.counts = serve(self.session, graph, self.stop, self.name)
+        except Exception as e:  # reported by the runner, which fails the recording
+            self.error = f"{self.name}: {type(e).__name__}: {e}"
+
+    def close(self) -> None:
+        """Stop the graph (it feeds what is still queued and finishes first); closing twice does nothing."""
+        if not self.stop.is_set():
+            self.stop.set()
+            self.thread.join()
+            self.session.close()
+
+
+def _wait_ready(session: zenoh.Session, names: set[str]) -> None:
+    """Return once every live graph named has its subscribers in place (its liveliness token is seen)."""
+    deadline = time.monotonic() + CONNECT_TIMEOUT_S
+    while True:
+        seen = {str(r.ok.key_expr).rpartition("/")[2] for r in session.liveliness().get(f"{READY_PREFIX}/**")
+                if r.ok is not None}
+        if names <= seen:
+            return
+        if time.monotonic() > deadline:
+            raise EventlogError(f"the live {', '.join(sorted(names - seen))} did not come up on the bus")
+        time.sleep(0.02)
+
+
+def _wait_quiet(recorder: Recorder) -> None:
+    """Return once the recorder has taken nothing new for QUIET_S."""
+    taken, since = recorder.taken, time.monotonic()
+    while time.monotonic() - since < QUIET_S:
+        time.sleep(0.05)
+        if recorder.taken != taken:
+            taken, since = recorder.taken, time.monotonic()
+
+
 def wait_until_connected(session: zenoh.Session) -> None:
     """Return once a subscriber to ``eventlog/**`` (the recorder) is reachable from ``session``."""
     probe = session.declare_publisher("eventlog/_probe")
@@ -124,31 +253,53 @@ def wait_until_connected(session: zenoh.Session) -> None:
 
 def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenario: str, seed: int,
                    extra: dict[str, object], realtime: bool = False, zenoh_args: ZenohArgs | None = None,
-                   stop: threading.Event | None = None) -> SessionReport:
-    """Record ``events``, published by a producer session into a recorder session over loopback.
+                   stop: threading.Event | None = None, loop: LiveLoop | None = None) -> SessionReport:
+    """Record ``events``, published by a producer session into a recorder session over loopback, with the
+    consumers and robots of ``loop`` live beside them (each graph in a session of its own).
 
     The producer session also listens and connects where ``zenoh_args`` say, so other zenoh nodes see the
     events; ``stop`` (a signal) ends the producers early and the file is finished with what was sent.
     """
-    endpoint = free_endpoint()
+    endpoints = [free_endpoint() for _ in range(3 if loop else 1)]
     zenoh_args = zenoh_args or ZenohArgs()
-    producer_session = open_session([endpoint, *zenoh_args.listen], zenoh_args.connect, **zenoh_args.options())
-    recorder_session = open_session([], [endpoint])
+    producer_session = open_session([endpoints[0], *zenoh_args.listen], zenoh_args.connect, **zenoh_args.options())
+    nodes: list[_Node] = []
     report = SessionReport()
     started = time.monotonic()
     try:
-        flow = FlowControl(producer_session)
-        recorder = Recorder(recorder_session, output, scenario=scenario, seed=seed, extra=extra, on_stop=flow.stop)
-        publisher = EventPublisher(producer_session)
+        if loop is not None:
+            nodes = [_Node("consumers", build_graph(loop.specs), endpoints[1], endpoints[:1]),
+                     _Node("robots", ConsumerGraph(loop.drivers), endpoints[2], endpoints[:2])]  # type: ignore[arg-type]
+        recorder_session = open_session([], endpoints)
         try:
-            wait_until_connected(producer_session)
-            publish(events, publisher, flow, report, realtime=realtime, stop=stop)
+            flow = FlowControl(producer_session)
+            recorder = Recorder(recorder_session, output, scenario=scenario, seed=seed, extra=extra, on_stop=flow.stop)
+            publisher = EventPublisher(producer_session)
+            try:
+                wait_until_connected(producer_session)
+                if loop is not None:
+                    _wait_ready(producer_session, {n.name for n in nodes})
+                    loop.gate.attach(producer_session, stop)
+                publish(events, publisher, flow, report, realtime=realtime, stop=stop)
+                if nodes:
+                    _wait_quiet(recorder)
+                    for node in nodes:
+                        node.close()
+                    _wait_quiet(recorder)
+            finally:
+                if loop is not None:
+                    loop.gate.close()
+                publisher.close()
+                flow.close()
+                report.recorded = recorder.stop()
         finally:
-            publisher.close()
-            flow.close()
-            report.recorded = recorder.stop()
+            recorder_session.close()
     finally:
+        for node in nodes:
+            node.close()
         producer_session.close()
-        recorder_session.close()
+    errors = [n.error for n in nodes if n.error]
+    if errors:
+        raise EventlogError("; ".join(errors))
     report.wall_s = time.monotonic() - started
     return report

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
+from consumers import ConsumerGraph
 from eventlog import __version__
 from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output
@@ -21,6 +22,7 @@ from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from eventlog.runtime.hashes import sha256_file
+from eventlog.runtime.robots import ClosedLoop, TimeOrder, drivers_for
 
 PROVENANCE = "provenance"
 
@@ -35,9 +37,12 @@ class ReplayResult:
     """Log time covered by the input events."""
 
 
-def provenance(input_path: Path, specs: Sequence[ConsumerSpec]) -> dict[str, str]:
-    """What a results file was derived from: the input's hash, each consumer's version and parameters."""
+def provenance(input_path: Path, specs: Sequence[ConsumerSpec], simulated: Sequence[str] = ()) -> dict[str, str]:
+    """What a results file was derived from: the input's hash, each consumer's version and parameters, and the
+    simulated robots that answered the commands (``--simulate``)."""
     record = {"input_sha256": sha256_file(input_path), "input_name": input_path.name, "eventlog_version": __version__}
+    if simulated:
+        record["simulated_robots"] = ",".join(simulated)
     for spec in specs:
         record[f"consumer.{spec.cls.name}"] = json.dumps(spec.provenance(), sort_keys=True)
     return record
@@ -50,40 +55,57 @@ def check_recording(reader: LogReader) -> None:
 
 
 def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *, force: bool = False,
-                progress: Callable[[int], None] | None = None) -> ReplayResult:
+                progress: Callable[[int], None] | None = None, simulate: bool = False) -> ReplayResult:
     """Replay one recording through fresh consumers built from ``specs`` into ``output``.
 
+    With ``simulate`` the simulated robots run again on the consumers' commands (seeded from the recording's
+    session) and their reports replace the recorded ones. Derived events are written in stamp order.
     BLAS runs on one thread: a multithreaded reduction may round differently with the core count,
     and results must be the same bytes on every machine and worker.
     """
     with threadpool_limits(limits=1), LogReader(input_path) as reader:
         check_recording(reader)
         graph = build_graph(specs)
+        loop: ConsumerGraph | ClosedLoop = graph
+        drivers = drivers_for(graph.consumers, session_seed(reader)) if simulate else []
+        if drivers:
+            loop = ClosedLoop(graph, drivers)
         schemas = _topic_schemas(reader)
         events_in = events_out = 0
         first = last = None
+        order = TimeOrder()
         with (atomic_output(output, force=force, inputs=[input_path]) as tmp, LogWriter(tmp) as writer,
               consumer_errors()):
-            writer.metadata(PROVENANCE, provenance(input_path, specs))
-            for topic, schema in sorted(graph.output_schemas.items()):
+            writer.metadata(PROVENANCE, provenance(input_path, specs, [d.name for d in drivers]))
+            for topic, schema in sorted(loop.output_schemas.items()):
                 writer.channel(topic, schema.__schema__)
-            for topic, event in reader.events(sorted(graph.inputs & schemas.keys())):
-                for out_topic, derived in graph.feed(topic, event):
+            for topic, event in reader.events(sorted(loop.inputs & schemas.keys())):
+                stamp = event.header.stamp_ns
+                for out_topic, derived in order.release(stamp):
                     writer.write(out_topic, derived)
                     events_out += 1
+                order.push(loop.feed(topic, event))
                 events_in += 1
-                stamp = event.header.stamp_ns
                 first = stamp if first is None else first
                 last = stamp
                 if progress is not None and events_in % 256 == 0:
                     progress(256)
-            for out_topic, derived in graph.finish():
+            order.push(loop.finish())
+            for out_topic, derived in order.release():
                 writer.write(out_topic, derived)
                 events_out += 1
         if progress is not None:
             progress(events_in % 256)
     return ReplayResult(str(input_path), str(output), events_in, events_out,
                         0 if first is None or last is None else last - first)
+
+
+def session_seed(reader: LogReader) -> int:
+    """The seed in a recording's ``session`` metadata (0 when it has none)."""
+    for record in reader.contents.metadata:
+        if record.name == "session" and record.metadata.get("seed", "").isdigit():
+            return int(record.metadata["seed"])
+    return 0
 
 
 def _topic_schemas(reader: LogReader) -> dict[str, str]:

@@ -2,7 +2,9 @@
 
 In the teach scenario the simulated user starts from the robot's proposed grasp, so each trial's
 sensor events go through the same lapel and baseline consumers that replay runs, and their
-proposal is handed back to the producer.
+proposal is handed back to the producer. Recorded, a scenario closes its loop over the bus: the robot's
+planner and every consumer upstream of it run live, the simulated robot takes their commands, and the
+producers wait for the robot (eventlog/runtime/recording.py).
 
 Producers run on simulated time from 0; their stamps reach the bus as UTC, the session's start
 (``ScenarioArgs.start_ns``, fixed when it is recorded and kept in its metadata) plus simulated time.
@@ -10,22 +12,32 @@ Producers run on simulated time from 0; their stamps reach the bus as UTC, the s
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
+from pathlib import Path
 
 import msgspec
 
+from consumers import CONSUMERS
 from consumers.teach import Proposer
 from consumers.teach.lapel import LapelParams
+from eventlog.bus.session import ZenohArgs
 from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import specs_for
-from schemas import Event, GraspPoint, TrialStart
+from eventlog.runtime.recording import LiveLoop, RobotGate, SessionReport, record_session
+from eventlog.runtime.robots import drivers_for
+from producers.sync import RobotSync
+from schemas import Event, GraspPoint, TrialStart, topics
 
 SCENARIOS = ("teach", "laser")
 FIELDS = {"teach": ("trials", "buttons", "frames_per_trial"), "laser": ("users",)}
 """The arguments each scenario takes (the laser scenario runs every object A-L, so no trial count)."""
+ROBOT_LOOPS = {"laser": ("laser.planner", topics.MOBILE_JOINTS, topics.LASER_RESULT),
+               "teach": ("teach.arm", topics.TEACH_ARM_JOINTS, topics.TEACH_ARM_RESULT)}
+"""Per scenario: the robot's planner, the robot state a trial waits for at its start, the topic saying it is done."""
 LATEST_START = datetime(2200, 1, 1, tzinfo=UTC)
 """Stamps stay well inside int64 nanoseconds (up to 2262), which viewers' timelines use."""
 
@@ -126,14 +138,58 @@ def baseline_proposer() -> Callable[[Sequence[tuple[str, Event]]], GraspPoint]:
     return propose
 
 
-def scenario_events(args: ScenarioArgs) -> Iterator[tuple[str, Event]]:
-    """The events of one scenario run, in stamp order, stamped in UTC from ``args.start_ns``."""
+def scenario_events(args: ScenarioArgs, robot: RobotSync | None = None) -> Iterator[tuple[str, Event]]:
+    """The events of one scenario run, in stamp order, stamped in UTC from ``args.start_ns`` (waiting for the
+    ``robot``, whose stamps are UTC too, between trials when given)."""
     args.check()
+    sync = None if robot is None else _SimulatedTime(robot, args.start_ns)
     if args.scenario == "teach":
         from producers.teach import teach_session
 
         return at_start(teach_session(args.seed, args.trials, args.buttons, baseline_proposer(),
-                                      frames_per_trial=args.frames_per_trial), args.start_ns)
+                                      frames_per_trial=args.frames_per_trial, robot=sync), args.start_ns)
     from producers.laser_session import laser_session
 
-    return at_start(laser_session(args.seed, users=args.users), args.start_ns)
+    return at_start(laser_session(args.seed, users=args.users, robot=sync), args.start_ns)
+
+
+@dataclass(frozen=True)
+class _SimulatedTime:
+    """A robot gate seen from the producers, which run on simulated time from 0."""
+
+    robot: RobotSync
+    start_ns: int
+
+    def ready(self, stamp_ns: int) -> None:
+        self.robot.ready(self.start_ns + stamp_ns)
+
+    def done(self, trial: int) -> int:
+        return self.robot.done(trial) - self.start_ns
+
+
+def upstream(name: str) -> list[str]:
+    """A consumer and every consumer whose outputs it needs, directly or through others."""
+    writers = {t: n for n, cls in CONSUMERS.items() for t in cls.outputs}
+    chosen, todo = set(), [name]
+    while todo:
+        current = todo.pop()
+        if current not in chosen:
+            chosen.add(current)
+            todo += [writers[t] for t in CONSUMERS[current].inputs if t in writers]
+    return sorted(chosen)
+
+
+def live_loop(args: ScenarioArgs) -> LiveLoop:
+    """The robot loop of a scenario: its planner and what feeds it live, its simulated robot, the gate."""
+    planner, state_topic, done_topic = ROBOT_LOOPS[args.scenario]
+    specs = specs_for(upstream(planner), {})
+    return LiveLoop(specs, drivers_for([s.cls for s in specs], args.seed), RobotGate(state_topic, done_topic))
+
+
+def record_scenario(args: ScenarioArgs, output: Path, *, realtime: bool = False, zenoh_args: ZenohArgs | None = None,
+                    stop: threading.Event | None = None) -> SessionReport:
+    """Record a scenario over zenoh with its robot loop closed live (see ``record_session`` for the options)."""
+    args.check()
+    loop = live_loop(args)
+    return record_session(scenario_events(args, loop.gate), output, scenario=args.scenario, seed=args.seed,
+                          extra=args.metadata(), realtime=realtime, zenoh_args=zenoh_args, stop=stop, loop=loop)

@@ -1,7 +1,8 @@
 """Robot bodies rebuilt in a pybullet DIRECT client from their joint states: link shapes and link poses.
 
-The mobile manipulator is built by the laser robot consumer's own builder, so the view draws exactly the
-body it simulated; its JointState carries the base pose as the ``base_x``, ``base_y``, ``base_yaw`` joints.
+The mobile manipulator is built by the robot model both its planner and its simulated driver use, so the view
+draws exactly the body that was simulated; its JointState carries the base pose as the ``base_x``, ``base_y``,
+``base_yaw`` joints.
 """
 
 from __future__ import annotations
@@ -15,16 +16,13 @@ import pybullet as pb
 import rerun as rr
 
 from consumers.robots.arm import Arm
-from consumers.robots.execution import BASE_JOINT_NAMES, ROBOT_FRAME
-from consumers.robots.manipulator import MobileManipulator, robot_frame
+from consumers.robots.manipulator import BASE_JOINT_NAMES, MobileManipulator, robot_frame
+from consumers.robots.mobile import ROBOT_FRAME
 from consumers.robots.panda import Panda
 from consumers.robots.sim import connect, disconnect
 from consumers.robots.teach_arm import ROBOT as TEACH_ROBOT
-from consumers.robots.teach_arm import TeachArmParams
 from schemas.conventions.rotations import quaternion
-
-TEACH_ARM_BASE = TeachArmParams().base
-"""Where the teach arm stands (its consumer's default), in the world."""
+from schemas.layout import TEACH_ARM_BASE
 
 
 def _teach_arm_frame(_: Sequence[float]) -> np.ndarray:

@@ -13,15 +13,15 @@ import math
 
 import numpy as np
 
+from schemas.layout import LASER_TABLE_CENTRE as TABLE_CENTRE
+from schemas.layout import LASER_TABLE_SIZE as TABLE_SIZE
+from schemas.layout import MOBILE_START as ROBOT_BASE
+
 from .objects import object_spec
 
-ROBOT_BASE = (0.0, 0.0, 0.0)
-"""The mobile robot's base, world m; it faces +x."""
+__all__ = ["ROBOT_BASE", "TABLE_CENTRE", "TABLE_SIZE"]  # the shared room map's (schemas/layout.py)
 OBJECT_DISTANCE = 0.5
 """Object to robot, m: "approximately 50 cm away from the mobile robot" (Sec. 4.1)."""
-TABLE_CENTRE = (0.7, 0.0)
-TABLE_SIZE = (0.6, 0.8)
-"""Table top extents, m; its near edge is 40 cm in front of the robot."""
 PTU_POSITION = (-0.35, -0.45, 1.05)
 """The pan-tilt unit's beam origin, world m: beside the seated user's head."""
 PLACEMENT_JITTER = (0.03, 0.05)

@@ -29,11 +29,11 @@ import numpy as np
 import pybullet as pb
 
 from schemas.conventions import rotations
+from schemas.layout import TABLE_HEIGHT
 
 from .primitives import RGBA, Part, Vec3, bounds, box, build_compound, cylinder, ring, shifted, sphere, vec3
 
-TABLE_HEIGHT = 0.22
-"""Table top height, m: "a wooden table approximately 22 cm high" (Shintani et al. 2021, Sec. 4.1)."""
+__all__ = ["TABLE_HEIGHT"]  # the table height is the shared room map's (schemas/layout.py)
 TABLE_SIZE = (1.2, 0.9)
 """Table top extents (x, y), m."""
 TABLE_THICKNESS = 0.03

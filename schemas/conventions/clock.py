@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 from schemas import Header
 
 NS_PER_S = 1_000_000_000
@@ -23,3 +25,12 @@ class Stamper:
         seq = self._seq.get(topic, 0)
         self._seq[topic] = seq + 1
         return Header(seq=seq, stamp_ns=stamp_ns, frame_id=frame_id)
+
+
+class RobotSync(Protocol):
+    """How a session waits for its robot (the runtime's gate on the bus): the robot's state at a trial's start,
+    then the stamp at which it reports the trial done, after which the next trial may start."""
+
+    def ready(self, stamp_ns: int) -> None: ...
+
+    def done(self, trial: int) -> int: ...
