@@ -90,13 +90,10 @@ def _trial(
     readings = laser.read(client, origin, rotation, pan, tilt, sensor)
     for i, t in enumerate(plan.times):
         stamp = ns(float(t))
-        if i == plan.press_index:
+        if i in (plan.press_index, plan.release_index):  # before the sample of its stamp, as a log is read
             yield topics.LASER_BUTTON, LaserButton(header=stamper.header(topics.LASER_BUTTON, stamp, laser.FRAME_ID),
-                                                   pressed=True, mode=mode)
+                                                   pressed=i == plan.press_index, mode=mode)
         yield topics.LASER_SAMPLE, LaserSample(header=stamper.header(topics.LASER_SAMPLE, stamp, laser.FRAME_ID),
                                                pan_rad=float(reported_pan[i]), tilt_rad=float(reported_tilt[i]),
                                                range_m=float(readings.range_m[i]))
-        if i == plan.release_index:
-            yield topics.LASER_BUTTON, LaserButton(header=stamper.header(topics.LASER_BUTTON, stamp, laser.FRAME_ID),
-                                                   pressed=False, mode=mode)
     return float(plan.times[-1])

@@ -148,11 +148,11 @@ def _hand(stamper: Stamper, correction: Correction,
     tapped = False
     for i, t in enumerate(motion.times):
         stamp = ns(float(t))
-        frame = leap.leap_frame(stamper.header(topics.LEAP_HAND, stamp, leap.FRAME_ID), palm[i], direction[i],
-                                normal[i], tips[i], float(grab[i]), float(pinch[i]))
-        yield topics.LEAP_HAND, frame
-        if not tapped and t >= correction.tap_time:
+        if not tapped and t >= correction.tap_time:  # before the frame of its stamp, as a log is read
             tapped = True
             yield topics.LEAP_GESTURE, leap.key_tap(stamper.header(topics.LEAP_GESTURE, stamp, leap.FRAME_ID),
                                                     tips[i, leap.INDEX])
+        frame = leap.leap_frame(stamper.header(topics.LEAP_HAND, stamp, leap.FRAME_ID), palm[i], direction[i],
+                                normal[i], tips[i], float(grab[i]), float(pinch[i]))
+        yield topics.LEAP_HAND, frame
     return float(motion.times[-1])

@@ -13,8 +13,8 @@ from consumers.robots.manipulator import ARM_FORWARD, PLATFORM_HALF, SPEC
 from consumers.robots.mobile import ROBOT_FRAME
 from eventlog.files.writer import LogWriter
 from eventlog.view import convert
-from schemas import JointState, Pose, RobotCommand, Vector3, topics
 from producers.robots.mobile import NAMES
+from schemas import JointState, Pose, RobotCommand, Vector3, topics
 from tests.view_logs import header
 
 ROBOT = "mobile_manipulator"

@@ -47,6 +47,8 @@ def replay(
     jobs: Jobs = 1,
     cluster: Cluster = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")] = False,
+    simulate: Annotated[bool, typer.Option("--simulate", help="Run the simulated robots again on the consumers' "
+                                           "commands instead of taking the robots' recorded reports.")] = False,
 ) -> None:
     """Rebuild every derived result of recordings through the consumer graph into results MCAP files."""
     from eventlog.cli.progress import event_progress
@@ -56,7 +58,7 @@ def replay(
     topics, messages = check_inputs_agree(inputs)
     outputs = output_paths(inputs, output)
     specs = _specs(topics, consumers, settings or [])
-    tasks = [_task(i, o, specs, "", force, inputs) for i, o in zip(inputs, outputs)]
+    tasks = [_task(i, o, specs, "", force, inputs, simulate) for i, o in zip(inputs, outputs)]
     with event_progress(messages, "replay") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
     for o in outcomes:
@@ -117,12 +119,12 @@ def _specs(topics: set[str], consumers: str | None, settings: list[str]) -> tupl
 
 
 def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool,
-          inputs: list[Path]) -> ReplayTask:
+          inputs: list[Path], simulate: bool = False) -> ReplayTask:
     from eventlog.files.output import check_output
     from eventlog.runtime.batch import ReplayTask
 
     check_output(output, force=force, inputs=inputs)
-    return ReplayTask(input_path, output, specs, label, force)
+    return ReplayTask(input_path, output, specs, label, force, simulate)
 
 
 def _run(tasks: list[ReplayTask], jobs: int, cluster: str | None,

@@ -44,6 +44,8 @@ class ReplayTask:
     specs: tuple[ConsumerSpec, ...]
     label: str = ""
     force: bool = False
+    simulate: bool = False
+    """Run the simulated robots on the new commands (``replay --simulate``)."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +60,7 @@ class TaskOutcome:
 
 def run_task(task: ReplayTask) -> ReplayResult:
     """Run one task, in whichever process the executor chose."""
-    return replay_file(task.input, task.output, task.specs, force=task.force)
+    return replay_file(task.input, task.output, task.specs, force=task.force, simulate=task.simulate)
 
 
 def check_address(address: str) -> str:
