@@ -17,9 +17,11 @@ from eventlog.bench.replay import as_json
 from eventlog.bus.player import play
 from eventlog.bus.recorder import Recorder
 from eventlog.bus.session import EventPublisher
+from eventlog.errors import EventlogError
 from eventlog.files.codec import encode, encode_json
 from eventlog.files.protobuf import SCHEMAS as PROTOBUF_SCHEMAS
 from eventlog.files.reader import LogReader
+from eventlog.files.writer import LogWriter
 from eventlog.runtime.recording import record_session, wait_until_connected
 from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 from schemas import (
@@ -167,12 +169,13 @@ def test_the_recorder_keeps_each_topic_in_the_encoding_it_came_in_and_bad_protob
                                 "json")
         publisher.publish_bytes(topics.LASER_POSE, encode(transform), FrameTransform.__schema__, "protobuf")
         publisher.publish_bytes(topics.LASER_POSE, b"\xff\xff", FrameTransform.__schema__, "protobuf", seq=1)
+        publisher.publish_bytes(topics.LASER_POSE, encode(transform), FrameTransform.__schema__, "protobuf", 2**32)
         publisher.close()
-        return 5
+        return 6
 
     stats = _record_from(bus, tmp_path / "log.mcap", send)
     assert (stats[topics.KINECT_DEPTH].messages, stats[topics.KINECT_DEPTH].invalid) == (1, 1)
-    assert (stats[topics.LASER_POSE].messages, stats[topics.LASER_POSE].invalid) == (0, 2)
+    assert (stats[topics.LASER_POSE].messages, stats[topics.LASER_POSE].invalid) == (0, 3)
     with LogReader(tmp_path / "log.mcap") as reader:
         channels = {c.topic: c.message_encoding for c in reader.contents.channels.values()}
         schemas = {s.name: s.encoding for s in reader.contents.schemas.values()}
@@ -183,7 +186,18 @@ def test_the_recorder_keeps_each_topic_in_the_encoding_it_came_in_and_bad_protob
     assert schemas == {RawImage.__schema__: "protobuf", CameraCalibration.__schema__: "jsonschema",
                        InvalidMessage.__schema__: "jsonschema"}
     assert [("json message on a topic recorded as protobuf" in errors[0]), "no seq attachment" in errors[1],
-            "not a foxglove.FrameTransform" in errors[2]] == [True, True, True]
+            "not a foxglove.FrameTransform" in errors[2], "'4294967296' is not a sequence number" in errors[3]] == [
+        True, True, True, True]
+
+
+def test_a_protobuf_event_whose_seq_does_not_fit_the_mcap_sequence_is_refused(tmp_path: Path) -> None:
+    image = RawImage(header=Header(2**32, 1_000, "kinect"), width=1, height=1, encoding="mono8", step=1, data=b"x")
+    with LogWriter(tmp_path / "log.mcap") as writer:
+        with pytest.raises(EventlogError, match="seq 4294967296 does not fit the MCAP sequence"):
+            writer.write(topics.KINECT_DEPTH, image)
+        writer.write("eventlog/kinect/depth_json", image, message_encoding="json")  # JSON keeps its own seq
+    with LogReader(tmp_path / "log.mcap") as reader:
+        assert list(reader.events()) == [("eventlog/kinect/depth_json", image)]
 
 
 def test_the_replay_bench_json_copy_holds_the_same_events_all_in_json(session, tmp_path: Path) -> None:

@@ -23,6 +23,8 @@ from schemas import CameraCalibration, Event, FrameTransform, Header, Pose, Pose
 ENCODING = "protobuf"
 """The MCAP message and schema encoding, and zenoh's ``application/protobuf``."""
 NS = 1_000_000_000
+MAX_SEQ = 2**32 - 1
+"""The MCAP message sequence is 32-bit: the seq of a protobuf event, kept nowhere else, must fit it."""
 
 
 @dataclass(frozen=True)
@@ -146,6 +148,6 @@ def seq_of(attachment: bytes | None) -> int:
     if not attachment:
         raise ValueError("no seq attachment")
     text = attachment.decode("ascii", errors="replace")
-    if not text.isdigit() or len(text) > 20:
-        raise ValueError(f"seq attachment {text[:40]!r} is not a sequence number")
+    if not text.isdigit() or len(text) > 10 or int(text) > MAX_SEQ:
+        raise ValueError(f"seq attachment {text[:40]!r} is not a sequence number (0 to {MAX_SEQ})")
     return int(text)

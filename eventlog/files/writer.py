@@ -112,7 +112,13 @@ class LogWriter:
         its header stamp is the log time, its seq the MCAP sequence."""
         header = event.header
         channel = self.channel(topic, type(event).__schema__, message_encoding=message_encoding)
-        data = encode_json(event) if self.encoding(topic) == JSON else encode(event)
+        if self.encoding(topic) == JSON:
+            data = encode_json(event)
+        elif 0 <= header.seq <= protobuf.MAX_SEQ:
+            data = encode(event)
+        else:
+            raise EventlogError(f"{topic}: seq {header.seq} does not fit the MCAP sequence that carries it "
+                                f"(0 to {protobuf.MAX_SEQ})")
         self.write_bytes(channel, data, header.stamp_ns,
                          header.stamp_ns if publish_time is None else publish_time, header.seq)
 
