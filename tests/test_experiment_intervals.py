@@ -1,4 +1,4 @@
-"""The experiments' confidence intervals: Wilson score intervals and the bootstrap over trials."""
+"""The experiments' confidence intervals (Wilson, bootstrap over trials), the teach spread over seeds, --seeds."""
 
 from __future__ import annotations
 
@@ -7,6 +7,9 @@ import pytest
 from scipy import stats
 
 from eventlog.experiments.intervals import bootstrap_mean, wilson
+from eventlog.experiments.teach_spread import spread
+from schemas import Header
+from schemas.teach import GraspError, TeachEvaluation
 
 
 @pytest.mark.parametrize("k, n", [(0, 8), (5, 8), (8, 8), (78, 100), (1, 1)])
@@ -47,3 +50,32 @@ def test_a_bad_seed_count_is_one_line_before_anything_runs(cli, tmp_path, experi
     result = cli("experiment", experiment, "--seeds", seeds, "-o", tmp_path / "out")
     assert result.one_line_error() == f"eventlog: --seeds must be between 1 and 100, not {seeds}"
     assert not (tmp_path / "out").exists()
+
+
+def _evaluation(seed: int, errors: list[tuple[float, float | None]]) -> TeachEvaluation:
+    rows = []
+    for trial, (base, var) in enumerate(errors):
+        rows.append(GraspError(trial=trial, source="baseline", found=True, error_cm=base, z_error_mm=1.0))
+        rows.append(GraspError(trial=trial, source="var", found=var is not None, error_cm=var or 0.0,
+                               z_error_mm=-2.0, theta_error_rad=-0.1))
+    return TeachEvaluation(header=Header(0, 0), buttons=[1], trials=len(errors), seed=seed,
+                           test_trials=list(range(len(errors))), rows=rows, summaries=[])
+
+
+def test_the_teach_spread_pools_test_trials_over_seeds_beside_the_papers() -> None:
+    runs = [_evaluation(0, [(8.0, 2.0), (10.0, 11.0)]), _evaluation(1, [(6.0, None), (12.0, 3.0)])]
+    summary = spread(runs, buttons=1)
+    sim = summary["simulation"]
+    assert sim["baseline_cm"]["mean"] == pytest.approx(9.0) and sim["baseline_cm"]["n"] == 4
+    assert sim["baseline_cm"]["std"] == pytest.approx(np.std([8.0, 10.0, 6.0, 12.0]))
+    assert (sim["baseline_cm"]["min"], sim["baseline_cm"]["max"]) == (6.0, 12.0)
+    assert sim["var_cm"]["n"] == 3 and sim["var_z_mm"]["mean"] == pytest.approx(2.0)  # magnitudes
+    assert sim["var_theta_rad"]["mean"] == pytest.approx(0.1)
+    assert (sim["var_worse"]["k"], sim["var_worse"]["n"]) == (1, 3)
+    assert (sim["var_not_found"]["k"], sim["var_not_found"]["n"]) == (1, 4)
+    assert summary["seed_means"]["baseline_cm"] == [9.0, 9.0]
+    assert summary["seed_means"]["var_cm"] == [6.5, 3.0]
+    paper = summary["paper"]
+    assert paper["baseline_cm"]["mean"] == pytest.approx(8.426) and paper["var_cm"]["n"] == 9
+    assert (paper["var_worse"]["k"], paper["var_worse"]["n"]) == (2, 9)
+    assert summary["paper_stated"]["var_cm"] == 4.53
