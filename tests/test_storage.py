@@ -3,6 +3,7 @@ URLs, export of a URL, and ranged reads (a buffered fsspec file like s3fs's) fet
 
 from __future__ import annotations
 
+import json
 import random
 from pathlib import Path
 
@@ -115,3 +116,13 @@ def test_bad_urls_are_one_line_errors(cli, url: str, message: str) -> None:
     with pytest.raises(eventlog.EventlogError, match=message):
         eventlog.open(url)
     assert cli("export", url, "-o", "unused").one_line_error() == f"eventlog: {message}"
+
+
+def test_info_and_diff_read_urls(memory: str, cli) -> None:
+    _write(f"{memory}/a.mcap", stream(30, 10_000_000))
+    _write(f"{memory}/b.mcap", stream(31, 10_000_000))
+    info = json.loads(cli("info", f"{memory}/a.mcap", "--json").ok().stdout)
+    assert info["messages"] == 33 and info["size_bytes"] == fsspec.filesystem("memory").size(
+        f"{memory.removeprefix('memory:/')}/a.mcap")
+    assert cli("diff", f"{memory}/a.mcap", f"{memory}/a.mcap").code == 0
+    assert cli("diff", f"{memory}/a.mcap", f"{memory}/b.mcap").code == 1

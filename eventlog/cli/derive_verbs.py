@@ -174,8 +174,8 @@ def run(
 
 @app.command()
 def diff(
-    a: Annotated[Path, typer.Argument(help="First log or results file.")],
-    b: Annotated[Path, typer.Argument(help="Second log or results file.")],
+    a: Annotated[str, typer.Argument(help="First log or results file (a path or an fsspec URL).")],
+    b: Annotated[str, typer.Argument(help="Second log or results file (a path or an fsspec URL).")],
     topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics.")] = None,
     rtol: Annotated[float, typer.Option(help="Relative tolerance for numbers.")] = 0.0,
     atol: Annotated[float, typer.Option(help="Absolute tolerance for numbers.")] = 0.0,

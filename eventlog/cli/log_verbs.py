@@ -182,7 +182,7 @@ def parse_remap(values: list[str]) -> dict[str, str]:
 
 @app.command()
 def info(
-    file: Annotated[Path, typer.Argument(help="MCAP file.")],
+    file: Annotated[str, typer.Argument(help="MCAP file (a path or an fsspec URL).")],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Duration, topics with counts and rates, schemas, size, compression, metadata and losses."""

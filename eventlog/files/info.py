@@ -9,6 +9,7 @@ from typing import Any
 from eventlog import plugins
 from eventlog.bus.recorder import RECORDING_METADATA
 from eventlog.files.reader import LogReader
+from eventlog.files.storage import size_of
 
 LOSS_FIELDS = ("dropped", "gaps", "restarts", "invalid", "oversized")
 
@@ -44,7 +45,7 @@ def describe(path: str | Path) -> dict[str, Any]:
         topics.sort(key=lambda t: str(t["topic"]))
         return {
             "path": str(path),
-            "size_bytes": Path(path).stat().st_size,
+            "size_bytes": size_of(path),
             "indexed": contents.indexed,
             "cut": contents.cut,
             "messages": stats.message_count if stats else 0,

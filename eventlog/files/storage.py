@@ -40,6 +40,14 @@ def open_url(url: str, mode: str) -> IO[bytes]:
         raise EventlogError(f"{url}: cannot open: {e}") from None
 
 
+def size_of(source: str | Path) -> int:
+    """The size in bytes of a local file or of the object at a URL."""
+    if not is_url(source):
+        return Path(source).stat().st_size
+    fs, path = _fs(source)
+    return int(fs.size(path))
+
+
 def name_of(source: str | Path) -> str:
     """The file name at the end of a path or URL."""
     return str(source).rstrip("/").rsplit("/", 1)[-1] if is_url(source) else Path(source).name

@@ -58,7 +58,7 @@ class Tolerance:
         return abs(a - b) <= self.atol + self.rtol * abs(b)
 
 
-def diff_logs(path_a: Path, path_b: Path, *, topics: Sequence[str] | None = None,
+def diff_logs(path_a: str | Path, path_b: str | Path, *, topics: Sequence[str] | None = None,
               tolerance: Tolerance = Tolerance()) -> list[TopicDiff]:
     """Compare two files in one pass over each; one ``TopicDiff`` per topic found in either, sorted by topic.
 
