@@ -27,6 +27,7 @@ import zenoh
 
 from eventlog.bus.keys import is_control, key_to_topic, topic_to_key
 from eventlog.bus.latency import LatencyHistogram
+from eventlog.bus.record_files import FilePlan, merge_stats
 from eventlog.bus.session import KEY_ROOT, LAST_SEQ_ROOT, SCHEMA_ROOT, schema_of
 from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON, PROTOBUF, decodable, decode, encode, event_type
@@ -45,6 +46,11 @@ WAKE_SECONDS = FLUSH_SECONDS / 4
 """The idle writer looks at the clock this often; it closes its chunk every FLUSH_SECONDS - WAKE_SECONDS."""
 PROGRESS_KEY = "_eventlog/recorder/progress"
 """Where the recorder publishes how many samples it has taken off the bus (for flow control)."""
+CONTROL_KEY = "_eventlog/recorder"
+"""Queries on ``_eventlog/recorder/{pause,resume,snapshot,status}`` control a recorder; each reply is JSON
+(the status, or ``{"error": ...}``); ``snapshot`` replies once the file is written."""
+CONTROL_COMMANDS = ("pause", "resume", "snapshot", "status")
+SNAPSHOT_WAIT_S = 30.0
 RECORDING_METADATA = "recording"
 RECORDER_METADATA = "recorder"
 """The recorder's own figures: write latency percentiles, peak queue fill."""
@@ -109,18 +115,32 @@ RESERVE_SLACK = 4096
 
 
 class Recorder:
-    """Records every key under ``keyexprs`` from a zenoh session into one MCAP file."""
+    """Records every key under ``keyexprs`` from a zenoh session into an MCAP file (or numbered files, see
+    ``FilePlan``)."""
 
     def __init__(self, session: zenoh.Session, output: str | Path, keyexprs: Sequence[str] = (KEY_ROOT,), *,
                  scenario: str = "", seed: int | None = None, extra: dict[str, object] | None = None,
                  queue_bytes: int = QUEUE_BYTES, max_payload: int = MAX_PAYLOAD,
                  on_stop: Callable[[], None] | None = None, wanted: Callable[[str], bool] | None = None,
-                 max_channels: int = MAX_CHANNELS, max_schemas: int = MAX_SCHEMAS):
+                 max_channels: int = MAX_CHANNELS, max_schemas: int = MAX_SCHEMAS, plan: FilePlan | None = None,
+                 start_paused: bool = False):
         """``on_stop`` is called from the writer thread when the recorder stops by itself: the file size limit
         (RLIMIT_FSIZE) is reached or a write failed; ``stop`` then raises with the reason. ``wanted`` picks
-        the topics to record (all by default)."""
+        the topics to record (all by default). ``start_paused``: record nothing until resumed over zenoh."""
         self.output = Path(output)
+        self.plan = (plan or FilePlan()).check()
+        self.files: list[Path] = []
+        """The files written or being written, in order."""
         self.stats: dict[str, TopicStats] = {}
+        """The current file's per-topic figures (``totals`` adds those of the files before it)."""
+        self._closed_stats: dict[str, TopicStats] = {}
+        self._session_metadata = session_metadata(scenario or "recording", seed, extra)
+        self._paused = start_paused
+        self._ring: deque[_Sample] = deque()
+        self._snapshot_wanted = threading.Event()
+        self._snapshot_done = threading.Condition()
+        self._snapshot_result: dict[str, object] | None = None
+        self._file_started_ns = 0
         self.refused = {"channels": 0, "schemas": 0}
         """Samples refused because the recording already has ``max_channels`` topics or ``max_schemas`` schemas."""
         self.error = ""
@@ -152,18 +172,18 @@ class Recorder:
         self._unflushed: list[int] = []
         self._last_flush = time.monotonic()
         self.peak_queued_bytes = 0
-        self._writer = LogWriter(self.output, size_limit=file_size_limit())
-        self._writer.reserve = (metadata_size(RECORDING_METADATA, {}) + metadata_size(RECORDER_METADATA, {})
-                                + RESERVE_SLACK)
-        self._writer.metadata("session", session_metadata(scenario or "recording", seed, extra))
-        self._writer.flush()  # header and session on disk before any sample: a killed recorder leaves a valid start
+        self._writer: LogWriter | None = None
+        if self.plan.snapshot_s is None:
+            self._open_file()
         self._progress = session.declare_publisher(PROGRESS_KEY)
+        self._control = session.declare_queryable(f"{CONTROL_KEY}/*", self._on_control)
         self._thread = threading.Thread(target=self._write_loop, name="eventlog-recorder", daemon=True)
         self._thread.start()
         # the announcements' subscribers first: a publisher that sees the data subscriber sees them too
         self._subscribers = [session.declare_subscriber(f"{LAST_SEQ_ROOT}/**", self._on_last_seq),
                              session.declare_subscriber(f"{SCHEMA_ROOT}/**", self._on_schema)]
         self._subscribers += [session.declare_subscriber(k, self._on_sample) for k in keyexprs]
+        self._keyexprs = [zenoh.KeyExpr(k) for k in keyexprs]
 
     def _stats(self, topic: str) -> TopicStats | None:
         """The stats of ``topic``, created on first use; None (refused, counted) past ``max_channels``."""
@@ -173,8 +193,123 @@ class Recorder:
                 self.refused["channels"] += 1
                 return None
             stats = self.stats[topic] = TopicStats()
-            self._writer.reserve += len(topic.encode()) + _STATS_BOUND
+            if self._writer is not None:
+                self._writer.reserve += len(topic.encode()) + _STATS_BOUND
         return stats
+
+    def _open_file(self) -> None:
+        """Start the next file: header and session metadata on disk before any sample, so a killed recorder
+        leaves a valid start."""
+        path = self.plan.path(self.output, len(self.files))
+        self._writer = LogWriter(path, size_limit=file_size_limit(), compression=self.plan.compression,
+                                 chunk_bytes=self.plan.chunk_bytes)
+        self._writer.reserve = (metadata_size(RECORDING_METADATA, {}) + metadata_size(RECORDER_METADATA, {})
+                                + RESERVE_SLACK + sum(len(t.encode()) + _STATS_BOUND for t in self.stats))
+        self._writer.metadata("session", {**self._session_metadata, "file_index": str(len(self.files))}
+                              if self.plan.numbered else self._session_metadata)
+        self._writer.flush()
+        self.files.append(path)
+        self._file_started_ns = 0
+
+    def _next_file(self) -> None:
+        """Finish the current file whole (its own figures in its ``recording`` metadata) and start the next."""
+        self._finish_file(final=False)
+        with self._lock:
+            merge_stats(self._closed_stats, self.stats)
+            self.stats = {}
+        self._open_file()
+
+    def totals(self) -> dict[str, TopicStats]:
+        """Per-topic figures over every file of the recording."""
+        with self._lock:
+            total: dict[str, TopicStats] = {}
+            merge_stats(total, self._closed_stats)
+            merge_stats(total, self.stats)
+        return dict(sorted(total.items()))
+
+    def status(self) -> dict[str, object]:
+        """Messages and bytes so far, losses, files, paused or not."""
+        total = self.totals().values()
+        return {"messages": sum(s.messages for s in total), "bytes": sum(s.bytes for s in total),
+                "dropped": sum(s.dropped for s in total), "gaps": sum(s.gaps for s in total),
+                "invalid": sum(s.invalid for s in total), "files": [str(f) for f in self.files],
+                "paused": self._paused, "buffered": len(self._ring)}
+
+    def pause(self) -> None:
+        self._paused = True
+
+    def resume(self) -> None:
+        self._paused = False
+
+    def snapshot(self, timeout_s: float = SNAPSHOT_WAIT_S) -> dict[str, object]:
+        """In snapshot mode, write the ring buffer to the next numbered file; return ``{"file", "messages"}`` or
+        ``{"error"}`` (not in snapshot mode, buffer empty)."""
+        if self.plan.snapshot_s is None:
+            return {"error": "not recording in snapshot mode (--snapshot SECONDS)"}
+        with self._snapshot_done:
+            self._snapshot_result = None
+            self._snapshot_wanted.set()
+            with self._lock:
+                self._ready.notify()
+            if not self._snapshot_done.wait_for(lambda: self._snapshot_result is not None, timeout=timeout_s):
+                return {"error": f"the snapshot took more than {timeout_s:g} s"}
+            return self._snapshot_result or {}
+
+    def _on_control(self, query: zenoh.Query) -> None:
+        command = str(query.key_expr).rsplit("/", 1)[-1]
+        if command not in CONTROL_COMMANDS:
+            query.reply_err(msgspec.json.encode({"error": f"unknown command {command!r}: one of "
+                                                 f"{', '.join(CONTROL_COMMANDS)}"}))
+            return
+        if command == "snapshot":
+            result = self.snapshot()
+        else:
+            getattr(self, command)()
+            result = self.status()
+        if "error" in result:
+            query.reply_err(msgspec.json.encode(result))
+        else:
+            query.reply(query.key_expr, msgspec.json.encode(result))
+
+    def _write_snapshot(self) -> None:
+        """Write the ring buffer to a new file (in the writer thread)."""
+        self._snapshot_wanted.clear()
+        if not self._ring:
+            result: dict[str, object] = {"error": "the snapshot buffer is empty: nothing received in the last "
+                                                  f"{self.plan.snapshot_s:g} s"}
+        else:
+            self._open_file()
+            count = len(self._ring)
+            for sample in self._ring:
+                self._write(sample)
+            self._ring.clear()
+            self._finish_file(final=False)
+            with self._lock:
+                merge_stats(self._closed_stats, self.stats)
+                self.stats = {}
+            self._writer = None
+            result = {"file": str(self.files[-1]), "messages": count}
+        with self._snapshot_done:
+            self._snapshot_result = result
+            self._snapshot_done.notify_all()
+
+    def _take(self, sample: _Sample) -> None:
+        """A message off the queue: into the ring buffer (snapshot mode) or the file, starting a new file first
+        when the current one is full."""
+        if self.plan.snapshot_s is not None:
+            self._ring.append(sample)
+            horizon = sample.received_ns - int(self.plan.snapshot_s * 1e9)
+            while self._ring and self._ring[0].received_ns < horizon:
+                self._ring.popleft()
+            return
+        assert self._writer is not None
+        data_bytes = self._writer.size_bound(len(sample.payload)) - self._writer.reserve
+        if self._writer.message_count and self.plan.split_due(data_bytes, sample.received_ns - self._file_started_ns):
+            self._next_file()
+        if not self._file_started_ns:
+            self._file_started_ns = sample.received_ns
+        self._write(sample)
+        self._unflushed.append(sample.received_ns)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         """The zenoh callback: copy and enqueue, never block on the disk."""
@@ -183,7 +318,7 @@ class Recorder:
         if is_control(key):
             return
         topic = key_to_topic(key)
-        if self._wanted is not None and not self._wanted(topic):
+        if self._paused or (self._wanted is not None and not self._wanted(topic)):
             return
         size = len(sample.payload)
         message_encoding, schema = schema_of(sample.encoding)
@@ -206,14 +341,20 @@ class Recorder:
                 self._ready.notify()
 
     def _on_last_seq(self, sample: zenoh.Sample) -> None:
-        """An eventlog publisher's announcement of the last seq it sent on a topic: queued in order with the data."""
-        topic = key_to_topic(str(sample.key_expr)[len(LAST_SEQ_ROOT) + 1:])
+        """An eventlog publisher's announcement of the last seq it sent on a recorded topic: queued in order with
+        the data (for at most ``max_channels`` topics)."""
+        key = str(sample.key_expr)[len(LAST_SEQ_ROOT) + 1:]
+        topic = key_to_topic(key)
         try:
             seq = int(sample.payload.to_bytes())
-        except ValueError:
+            recorded = any(k.intersects(zenoh.KeyExpr(key)) for k in self._keyexprs)
+        except (ValueError, zenoh.ZError):
+            return
+        if not recorded or (self._wanted is not None and not self._wanted(topic)):
             return
         with self._lock:
-            if topic in self.stats and not self._stopping:
+            if not self._stopping and (topic in self._announced or len(self._announced) < self._max_channels):
+                self._announced.setdefault(topic, -1)
                 self._queue.append(_Sample(topic, b"", "", "", time.time_ns(), last_seq=seq))
                 self._ready.notify()
 
@@ -247,11 +388,10 @@ class Recorder:
                             self._schemas[sample.schema] = (sample.encoding, sample.schema_data)
                         continue
                     try:
-                        self._write(sample)
-                        self._unflushed.append(sample.received_ns)
+                        self._take(sample)
                         self._flush_if_due()  # also inside a long batch
                     except SizeLimitReached as e:
-                        self._give_up(batch[i:], f"{self.output}: {e}: recording stopped, the file holds every "
+                        self._give_up(batch[i:], f"{self.files[-1]}: {e}: recording stopped, the file holds every "
                                                  "message before it")
                         return
                 if batch:
@@ -261,11 +401,14 @@ class Recorder:
                         self._queued_bytes -= written
                     self._taken += taken
                     self._progress.put(str(self._taken).encode())
+                if self._snapshot_wanted.is_set():
+                    self._write_snapshot()
                 self._flush_if_due()
                 if done:
                     return
         except OSError as e:
-            self._give_up([], f"cannot write {self.output}: {e.strerror or e}", write_failed=True)
+            where = self.files[-1] if self.files else self.output
+            self._give_up([], f"cannot write {where}: {e.strerror or e}", write_failed=True)
         except Exception as e:  # a bug must not end the thread silently: stop, count, and say why
             self._give_up([], f"the recorder failed ({type(e).__name__}: {e}); recording stopped",
                           write_failed=True)
@@ -275,8 +418,9 @@ class Recorder:
         with self._lock:
             self._stopping = True
             for sample in [*unwritten, *self._queue]:
-                if sample.is_message:
-                    self.stats[sample.key].dropped += 1
+                stats = self._stats(sample.key) if sample.is_message else None
+                if stats is not None:
+                    stats.dropped += 1
             self._queue.clear()
         self.error = reason
         if write_failed:
@@ -289,10 +433,11 @@ class Recorder:
     def _flush_if_due(self) -> None:
         """Close the chunk every FLUSH_SECONDS - WAKE_SECONDS: with the idle wake-up, no written sample waits longer
         than FLUSH_SECONDS to reach the file."""
-        if time.monotonic() - self._last_flush >= FLUSH_SECONDS - WAKE_SECONDS:
+        if self._writer is not None and time.monotonic() - self._last_flush >= FLUSH_SECONDS - WAKE_SECONDS:
             self._flush()
 
     def _flush(self) -> None:
+        assert self._writer is not None
         self._writer.flush()
         self._last_flush = time.monotonic()
         now = time.time_ns()
@@ -300,8 +445,15 @@ class Recorder:
         self._unflushed.clear()
 
     def _finish(self) -> None:
-        """Write the metadata records and the summary; after a failed write, cut the file back instead."""
+        """End the recording: the last file whole (see ``_finish_file``); in snapshot mode, no file is open."""
         self._finished = True
+        if self._writer is not None:
+            self._finish_file(final=True)
+
+    def _finish_file(self, *, final: bool) -> None:
+        """Write the metadata records and the summary; after a failed write, cut the file back instead.
+        Tail losses are counted in the last file."""
+        assert self._writer is not None
         try:
             self._flush()
             self._writer.metadata(RECORDER_METADATA, {
@@ -310,16 +462,19 @@ class Recorder:
                 "max_payload": str(self._max_payload), "max_channels": str(self._max_channels),
                 "refused_channels": str(self.refused["channels"]), "refused_schemas": str(self.refused["schemas"])})
             with self._lock:
-                self._count_tails()
+                if final:
+                    self._count_tails()
                 stats = sorted(self.stats.items())
             self._writer.metadata(RECORDING_METADATA, {t: msgspec.json.encode(asdict(s)).decode() for t, s in stats})
             self._writer.close()
         except OSError as e:
-            self.error = self.error or f"cannot finish {self.output}: {e.strerror or e}"
+            self.error = self.error or f"cannot finish {self.files[-1]}: {e.strerror or e}"
             self._abandon()
 
     def _abandon(self) -> None:
         self._finished = True
+        if self._writer is None:
+            return
         kept = self._writer.abandon()
         self.error += (f"; the file ends at its last complete chunk ({kept} bytes): "
                        "`eventlog recover` rewrites it with its index")
@@ -328,13 +483,18 @@ class Recorder:
         """Losses after a topic's last recorded seq, up to the last one its publisher announced, that the
         queue drops after it do not explain: lost upstream, counted as gaps."""
         for topic, announced in self._announced.items():
-            stats = self.stats[topic]
+            stats = self._stats(topic)
+            if stats is None:
+                continue
             last = self._last_seq.get(topic, -1)
             stats.gaps += max(0, announced - last - self._pending_drops.get(topic, 0))
             stats.tail_known = True
 
     def _write(self, sample: _Sample) -> None:
-        stats = self.stats[sample.key]
+        with self._lock:  # a new file may have started since the sample was queued: its stats are new too
+            stats = self._stats(sample.key)
+        if stats is None:
+            return
         if sample.key == topics.INVALID:
             self._write_invalid(sample, stats,
                                 f"{topics.INVALID} is the recorder's own channel; nothing may publish on it")
@@ -448,7 +608,8 @@ class Recorder:
         return self._taken
 
     def stop(self) -> dict[str, TopicStats]:
-        """Stop listening, write what is queued, the ``recording`` metadata and the summary."""
+        """Stop listening, write what is queued, the ``recording`` metadata and the summary; return the totals."""
+        self._control.undeclare()
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self._stopped_ns = time.time_ns()
@@ -461,13 +622,13 @@ class Recorder:
             self._finish()
         if self.error:
             raise EventlogError(self.error)
-        return self.stats
+        return self.totals()
 
     def stopped(self) -> dict[str, float]:
         """Topics that went silent before recording ended (see ``STOPPED_AFTER_S``): seconds since their last sample."""
         end_ns = self._stopped_ns or time.time_ns()
         silent = {}
-        for topic, s in sorted(self.stats.items()):
+        for topic, s in self.totals().items():
             if s.last_receive_ns is None or s.first_ns is None or s.last_ns is None:
                 continue
             period_s = (s.last_ns - s.first_ns) / 1e9 / (s.messages - 1) if s.messages > 1 else 0.0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -23,11 +24,14 @@ from eventlog.cli.options import (
     at_least,
     finite,
     session_args,
+    stop_after,
     stop_on_signals,
 )
 from eventlog.errors import EventlogError
+from eventlog.files.writer import CHUNK_BYTES
 
 if TYPE_CHECKING:
+    from eventlog.bus.recorder import Recorder
     from eventlog.runtime.scenarios import ScenarioArgs
 
 
@@ -50,16 +54,35 @@ def record(
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
     start_time: Annotated[str | None, typer.Option(
         help="Scenario: UTC time of simulated time 0, ISO 8601 or nanoseconds (default now).")] = None,
+    regex: Annotated[str | None, typer.Option("--regex", help="Only topics this regular expression finds.")] = None,
+    exclude: Annotated[str | None, typer.Option("--exclude", help="No topic this regular expression finds.")] = None,
+    compression: Annotated[str, typer.Option(help="Chunk compression: zstd, lz4 or none.")] = "zstd",
+    chunk_bytes: Annotated[int, typer.Option(help="Close a chunk at this many bytes.")] = CHUNK_BYTES,
+    max_bytes: Annotated[int | None, typer.Option(help="Split into numbered files of at most this size.")] = None,
+    max_duration: Annotated[float | None, typer.Option(help="Split into numbered files of this many "
+                                                             "seconds.")] = None,
+    snapshot: Annotated[float | None, typer.Option(help="Keep the last SECONDS in memory; write them to a numbered "
+                                                        "file on Ctrl-\\ (SIGQUIT) or a query on "
+                                                        "_eventlog/recorder/snapshot.")] = None,
+    start_paused: Annotated[bool, typer.Option("--start-paused", help="Record nothing until a query on "
+                                               "_eventlog/recorder/resume.")] = False,
 ) -> None:
     """Record zenoh traffic (default ``eventlog/**``) into an MCAP file until Ctrl-C or --duration.
 
-    With --scenario, simulated producers publish the experiment over zenoh into the recorder.
+    With --scenario, simulated producers publish the experiment over zenoh into the recorder. Queries on
+    _eventlog/recorder/{pause,resume,snapshot,status} control a running recorder.
     """
     from eventlog.bus.keys import check_keyexpr
+    from eventlog.bus.record_files import FilePlan
     from eventlog.bus.recorder import Recorder
+    from eventlog.cli.record_status import status_line, topic_filter
     from eventlog.files.output import check_output
 
+    plan = FilePlan(compression, chunk_bytes, max_bytes, max_duration, snapshot).check()
+    wanted = topic_filter(regex, exclude)
     check_output(output, force=force)
+    for path in ([plan.path(output, 0)] if plan.numbered else []):
+        check_output(path, force=force)
     zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
     keyexprs = [check_keyexpr(k) for k in keyexprs or [KEY_ROOT]]
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
@@ -68,20 +91,38 @@ def record(
 
         given = {"trials": trials, "buttons": buttons, "users": users}
         start_ns = None if start_time is None else parse_start_time(start_time)
+        if wanted or plan != FilePlan() or start_paused:
+            raise EventlogError("--scenario records every topic into one file: it does not take --regex, --exclude, "
+                                "--compression, --chunk-bytes, --max-bytes, --max-duration, --snapshot or "
+                                "--start-paused")
         record_scenario(ScenarioArgs.from_options(scenario, seed, given, start_ns), output, realtime, zenoh_args)
         return
     if start_time is not None:
         raise EventlogError("--start-time needs --scenario (a recording of the bus keeps its publishers' stamps)")
-    stop = stop_on_signals()
+    stop = stop_after(duration)
     session = zenoh_args.open(listens=True)
-    recorder = Recorder(session, output, keyexprs, on_stop=stop.set)
-    err.print(f"recording {', '.join(keyexprs or [KEY_ROOT])} into {output} (Ctrl-C to stop)")
-    stop.wait(duration)
+    recorder = Recorder(session, output, keyexprs, on_stop=stop.set, wanted=wanted, plan=plan,
+                        start_paused=start_paused)
+    if plan.snapshot_s is not None:
+        signal.signal(signal.SIGQUIT, lambda *_: threading.Thread(target=_snapshot, args=(recorder,)).start())
+    where = f"the last {plan.snapshot_s:g} s in memory, written to {plan.path(output, 0)}... on Ctrl-\\" \
+        if plan.snapshot_s is not None else str(plan.path(output, 0)) + (" ..." if plan.numbered else "")
+    err.print(f"recording {', '.join(keyexprs)} into {where} (Ctrl-C to stop)")
     try:
+        with status_line(recorder, err, stop):
+            stop.wait()
         recorder.stop()
     finally:
         session.close()
-        print_recording(output, recorder.stats, recorder.stopped())
+        print_recording(output, recorder.totals(), recorder.stopped())
+        if plan.numbered:
+            out.print(f"files: {', '.join(str(f) for f in recorder.files) or 'none'}")
+
+
+def _snapshot(recorder: Recorder) -> None:
+    result = recorder.snapshot()
+    err.print(f"snapshot: {result['error']}" if "error" in result else
+              f"snapshot: {result['messages']} messages into {result['file']}")
 
 
 def record_scenario(options: ScenarioArgs, output: Path, realtime: bool, zenoh_args: ZenohArgs) -> None:

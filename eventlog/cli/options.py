@@ -12,7 +12,7 @@ import typer
 import zenoh
 
 from eventlog.bus.security import Security, exposure_warning
-from eventlog.bus.session import ZenohArgs
+from eventlog.bus.session import ZenohArgs, zenoh_config
 from eventlog.cli.console import err
 from eventlog.errors import EventlogError
 
@@ -63,6 +63,7 @@ def session_args(listen: list[str] | None, connect: list[str] | None, mode: str 
                config: Path | None = None, multicast_scouting: bool = False) -> ZenohArgs:
     """A verb's zenoh options with the links' security; warns when it would listen beyond loopback unsecured."""
     args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting, _security)
+    zenoh_config(args.listen, args.connect, **args.options())  # a bad endpoint or file: its error, not a warning
     warning = exposure_warning(args.listen, _security)
     if warning:
         err.print(f"eventlog: warning: {warning}")

@@ -29,6 +29,8 @@ CHUNK_SPAN_NS = 1_000_000_000
 """A chunk is closed once it spans this much log time, so a killed writer loses at most that."""
 CHUNK_BYTES = 4 * 1024 * 1024
 SESSION_METADATA = "session"
+COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+"""Chunk compressions by the name the options take."""
 
 
 class LogWriter:
@@ -53,7 +55,7 @@ class LogWriter:
         self._writer = Writer(
             self._stream,
             chunk_size=chunk_bytes,
-            compression=CompressionType.ZSTD if compression == "zstd" else CompressionType.NONE,
+            compression=COMPRESSIONS[compression],
             index_types=IndexType.ALL,
             use_chunking=True,
             use_statistics=True,
