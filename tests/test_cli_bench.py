@@ -28,6 +28,10 @@ def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(c
     assert 0.7 < compared["payload_bytes_ratio"] < 0.8  # raw 16-bit pixels instead of base64 (4/3 as many bytes)
     assert compared["file_bytes_ratio"] == round(protobuf["recorder"]["file_bytes"] /
                                                  json_frames["recorder"]["file_bytes"], 3)
+    for step in ("encode", "decode"):
+        assert compared[f"{step}_speed_ratio"] == round(json_frames["codec_ms_per_frame"][step] /
+                                                        protobuf["codec_ms_per_frame"][step], 3)
+        assert protobuf["codec_ms_per_frame"][step] > 0
 
 
 def test_bench_record_refuses_an_empty_workload(cli) -> None:

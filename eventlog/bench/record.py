@@ -3,7 +3,8 @@
 Three workloads: small events (laser samples, about 100 B of JSON each) and Kinect depth frames
 (640x480 16UC1 of a smooth table-and-shirt surface with the Kinect's noise and quantisation), the
 frames twice: as the protobuf foxglove.RawImage they travel as, and as the JSON (data in base64) they
-replace; ``protobuf_vs_json`` compares the two.
+replace, each also timed through the codec alone (encode from the Struct, decode back: the producer's and
+the recorder's or reader's share); ``protobuf_vs_json`` compares the two.
 The recorder is a real ``eventlog record`` process listening on a free loopback port; this process
 publishes pre-encoded payloads into it as fast as zenoh takes them and stops it with SIGTERM once it
 reports every sample taken; its time runs until the file is closed (ends with the MCAP magic). The same
@@ -28,7 +29,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 from eventlog.bench import throughput
 from eventlog.bus.session import EventPublisher, free_endpoint, open_session
 from eventlog.errors import EventlogError
-from eventlog.files.codec import JSON, PROTOBUF, encode, encode_json
+from eventlog.files.codec import JSON, PROTOBUF, decode, encode, encode_json
 from eventlog.files.reader import LogReader, ends_with_magic
 from eventlog.files.writer import CHUNK_BYTES, schema_record
 from eventlog.runtime.recording import FlowControl, wait_until_connected
@@ -204,19 +205,43 @@ def compare(workload: Workload, workdir: Path, repeat: int = 1) -> dict[str, Any
 
 
 def protobuf_vs_json(protobuf: dict[str, Any], json: dict[str, Any]) -> dict[str, float]:
-    """Depth frames as protobuf over the same frames as JSON: recorder throughput, payload and file bytes."""
+    """Depth frames as protobuf over the same frames as JSON: recorder and writer throughput, payload and file
+    bytes, and how many times faster a frame is encoded and decoded."""
     return {"recorder_messages_per_s_ratio": round(protobuf["recorder"]["messages_per_s"] /
                                                    json["recorder"]["messages_per_s"], 3),
             "mcap_writer_messages_per_s_ratio": round(protobuf["mcap_writer"]["messages_per_s"] /
                                                       json["mcap_writer"]["messages_per_s"], 3),
             "payload_bytes_ratio": round(protobuf["payload_bytes"] / json["payload_bytes"], 3),
-            "file_bytes_ratio": round(protobuf["recorder"]["file_bytes"] / json["recorder"]["file_bytes"], 3)}
+            "file_bytes_ratio": round(protobuf["recorder"]["file_bytes"] / json["recorder"]["file_bytes"], 3),
+            **{f"{step}_speed_ratio": round(json["codec_ms_per_frame"][step] / protobuf["codec_ms_per_frame"][step], 3)
+               for step in ("encode", "decode")}}
+
+
+def codec_ms(workload: Workload, repeat: int = 1) -> dict[str, float]:
+    """Milliseconds per event to encode a workload's events from their Structs and to decode them back (the
+    producer's and the recorder's or reader's share), each the best of ``repeat`` passes."""
+    events = [decode(workload.schema, p, workload.encoding, seq) for seq, p in enumerate(workload.payloads)]
+    as_bytes = encode_json if workload.encoding == JSON else encode
+
+    def best_ms(work) -> float:
+        seconds = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            work()
+            seconds.append(time.perf_counter() - start)
+        return round(min(seconds) * 1000 / len(events), 3)
+
+    return {"encode": best_ms(lambda: [as_bytes(e) for e in events]),
+            "decode": best_ms(lambda: [decode(workload.schema, p, workload.encoding, seq)
+                                       for seq, p in enumerate(workload.payloads)])}
 
 
 def run(small: int, frames: int, seed: int = 0, repeat: int = 1) -> dict[str, Any]:
     """The three workloads; the results ``eventlog bench record`` prints."""
-    workloads = [small_events(small, seed), depth_frames(frames, seed), depth_frames(frames, seed, JSON)]
+    protobuf, json = depth_frames(frames, seed), depth_frames(frames, seed, JSON)
     with tempfile.TemporaryDirectory(prefix="eventlog-bench-") as tmp:
-        results = {w.name: compare(w, Path(tmp), repeat) for w in workloads}
+        results = {w.name: compare(w, Path(tmp), repeat) for w in (small_events(small, seed), protobuf, json)}
+    for workload in (protobuf, json):
+        results[workload.name]["codec_ms_per_frame"] = codec_ms(workload, repeat)
     return {"seed": seed, "repeat": repeat, "results": results,
             "protobuf_vs_json": protobuf_vs_json(results["depth_frames"], results["depth_frames_json"])}
