@@ -29,7 +29,7 @@ def _verbs(tmp_path: Path, good: Path) -> dict[str, tuple[str, list[str | Path]]
             "recover": ("recover", ["-o", tmp_path / "out.mcap"]),
             "play": ("play", ["--rate", "0", "--listen", free_endpoint()]),
             "replay": ("replay", ["-o", tmp_path / "results.mcap"]), "diff": ("diff", [good]),
-            "view": ("view", ["-o", tmp_path / "out.rrd"])}
+            "view": ("view", ["-o", tmp_path / "out.rrd"]), "export": ("export", ["-o", tmp_path / "tables"])}
 
 
 def _run(cli, tmp_path: Path, good: Path, verb: str, file: Path):
@@ -58,14 +58,14 @@ def inputs(tmp_path: Path) -> dict[str, Path]:
 @pytest.mark.parametrize("kind, reason", [
     ("missing", "no such file"), ("not mcap", "not an MCAP file"), ("lfs", "not an MCAP file but a Git LFS pointer"),
     ("fifo", "is a FIFO (named pipe), not an MCAP file (eventlog reads regular files only)")])
-@pytest.mark.parametrize("verb", ["info", "info --json", "recover", "play", "replay", "diff", "view"])
+@pytest.mark.parametrize("verb", ["info", "info --json", "recover", "play", "replay", "diff", "view", "export"])
 def test_a_file_that_is_not_a_log_is_refused_by_every_reading_verb(cli, inputs, tmp_path, verb, kind, reason) -> None:
     result = _run(cli, tmp_path, inputs["good"], verb, inputs[kind])
     assert result.one_line_error() == f"eventlog: {inputs[kind]}: {reason}" + (
         " (fetch it with `git lfs pull`)" if kind == "lfs" else "")
 
 
-@pytest.mark.parametrize("verb", ["play", "replay", "diff"])
+@pytest.mark.parametrize("verb", ["play", "replay", "diff", "export"])
 def test_a_truncated_file_is_refused_by_the_verbs_that_need_it_whole(cli, inputs, tmp_path, verb) -> None:
     error = _run(cli, tmp_path, inputs["good"], verb, inputs["cut"]).one_line_error()
     assert error == (f"eventlog: {inputs['cut']}: the file is cut short (its writer did not finish it); "

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 
 from eventlog.errors import EventlogError
-from eventlog.files.output import check_output
+from eventlog.files.output import atomic_output, check_output
 from eventlog.files.reader import LogMessage, LogReader
 
 FORMATS = ("parquet", "csv")
@@ -128,7 +129,8 @@ class _Table:
         try:
             batch = pa.Table.from_pylist(rows, schema=self.schema)
         except (pa.ArrowInvalid, pa.ArrowTypeError, KeyError) as e:
-            raise EventlogError(f"{self.path.name}: the fields' types change between messages ({e})") from None
+            raise EventlogError(f"{self.path.name.removeprefix('.').removesuffix('.partial')}: the fields' types "
+                                f"change between messages ({e})") from None
         if self.writer is None:
             self._open(batch.schema)
         self.writer.write_table(batch)
@@ -181,13 +183,13 @@ def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topi
             raise EventlogError(f"{folder.parent}: no such directory")
         folder.mkdir(exist_ok=True)
         chosen = list(topics) if topics else available
-        tables = {t: _Table(check_output(folder / f"{table_name(t)}.{fmt}", force=force, inputs=[source]), fmt)
-                  for t in chosen}
-        try:
+        targets = {t: check_output(folder / f"{table_name(t)}.{fmt}", force=force, inputs=[source]) for t in chosen}
+        with ExitStack() as stack:  # every table appears whole at the end, or none does
+            tables = {t: _Table(stack.enter_context(atomic_output(path, force=force)), fmt)
+                      for t, path in targets.items()}
             for message in reader.messages(chosen):
                 tables[message.topic].add(row_of(message, images, folder), len(message.data))
-        finally:
             for table in tables.values():
                 table.close()
-        return [Exported(t, str(table.path), table.written) for t, table in tables.items()]
+        return [Exported(t, str(targets[t]), table.written) for t, table in tables.items()]
 
