@@ -17,6 +17,7 @@ from eventlog.cli import (  # noqa: E402
     derive_verbs,  # noqa: F401
     experiment_verbs,  # noqa: F401
     export_verbs,  # noqa: F401
+    file_verbs,  # noqa: F401
     golden_verbs,  # noqa: F401
     log_verbs,  # noqa: F401, I001
 )
