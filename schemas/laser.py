@@ -14,6 +14,8 @@ from .geometry import Pose, Vector3
 
 ZERO = Vector3(0.0, 0.0, 0.0)
 DragMode = Literal["right", "left"]
+TrialStage = Literal["instruction", "reach", "ik", "approach", "grasp", "lift", "done", "robot"]
+"""The step a laser trial ended in."""
 
 
 class DragPoints(Event, kw_only=True):
@@ -76,7 +78,7 @@ class LaserGraspResult(Event, kw_only=True):
     mode: DragMode | Literal[""]
     success: bool
     reason: str = ""
-    stage: Literal["instruction", "reach", "ik", "approach", "grasp", "lift", "done", "robot"]
+    stage: TrialStage
     """The step the trial ended in ("robot": the robot refused a command or reported nothing)."""
     base_travel_m: float = 0.0
     reach_distance_m: float = 0.0

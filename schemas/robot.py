@@ -16,6 +16,9 @@ import msgspec
 from ._base import Event
 from .geometry import Pose
 
+TaskStage = Literal["idle", "reach", "approach", "grasp", "lift", "hold", "done", "fault"]
+"""The step a robot's task ended in."""
+
 
 class JointState(Event, kw_only=True):
     """Joint positions (rad or m), velocities and efforts, in ``names`` order."""
@@ -112,7 +115,7 @@ class TaskResult(Event, kw_only=True):
     robot: str
     trial: int
     success: bool
-    stage: Literal["idle", "reach", "approach", "grasp", "lift", "hold", "done", "fault"]
+    stage: TaskStage
     """The step the task ended in."""
     reason: str = ""
     grip_width_m: float = 0.0

@@ -17,6 +17,8 @@ import pybullet as pb
 from schemas.conventions.rotations import matrix_quaternion, rotation_vector
 from schemas.conventions.transforms import homogeneous
 
+Joints = Sequence[float] | np.ndarray
+"""Joint values, as a list or an array."""
 HAND_IN_G = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 """The hand axes in Sigma_G: hand x = -y_G, hand y = x_G, hand z = z_G."""
 IK_RESTARTS = 6
@@ -89,7 +91,7 @@ class Arm:
     def set_base(self, position: Sequence[float], orientation: Sequence[float]) -> None:
         pb.resetBasePositionAndOrientation(self.body, list(position), list(orientation), physicsClientId=self.client)
 
-    def set_arm(self, q: Sequence[float]) -> None:
+    def set_arm(self, q: Joints) -> None:
         """Place the arm joints at ``q``, at rest (no dynamics)."""
         pb.resetJointStatesMultiDof(self.body, self.spec.arm_joints, targetValues=[[float(v)] for v in q],
                                     physicsClientId=self.client)
@@ -99,19 +101,18 @@ class Arm:
         pb.resetJointStatesMultiDof(self.body, self.spec.finger_joints, targetValues=[[float(opening)]] * 2,
                                     physicsClientId=self.client)
 
-    def set_state(self, positions: Sequence[float], velocities: Sequence[float]) -> None:
+    def set_state(self, positions: Joints, velocities: Joints) -> None:
         """Place the arm and finger joints (``joints`` order) at ``positions``, moving at ``velocities``."""
         pb.resetJointStatesMultiDof(self.body, self.joints, targetValues=[[float(p)] for p in positions],
                                     targetVelocities=[[float(v)] for v in velocities], physicsClientId=self.client)
 
-    def inverse_dynamics(self, positions: Sequence[float], velocities: Sequence[float],
-                         accelerations: Sequence[float]) -> list[float]:
+    def inverse_dynamics(self, positions: Joints, velocities: Joints, accelerations: Joints) -> list[float]:
         """Joint torques and finger forces (``joints`` order) that give the arm these accelerations at these
         positions and velocities, gravity included (a fixed base)."""
         return list(pb.calculateInverseDynamics(self.body, list(positions), list(velocities), list(accelerations),
                                                 physicsClientId=self.client))
 
-    def hold(self, q: Sequence[float]) -> None:
+    def hold(self, q: Joints) -> None:
         """Position-control the arm joints towards ``q`` at their force limits."""
         pb.setJointMotorControlArray(self.body, self.spec.arm_joints, pb.POSITION_CONTROL, targetPositions=list(q),
                                      forces=self._forces, physicsClientId=self.client)
@@ -147,12 +148,12 @@ class Arm:
         hand = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
         return homogeneous(hand @ HAND_IN_G.T, np.array(state[4]) + self.spec.tool_offset * hand[:, 2])
 
-    def fk(self, q: Sequence[float]) -> np.ndarray:
+    def fk(self, q: Joints) -> np.ndarray:
         """Sigma_G in the world for joint angles ``q`` (leaves the arm at ``q``)."""
         self.set_arm(q)
         return self.tool_pose()
 
-    def ik(self, target: np.ndarray, seed: Sequence[float], iterations: int = 60, restarts: bool = True) -> IkSolution:
+    def ik(self, target: np.ndarray, seed: Joints, iterations: int = 60, restarts: bool = True) -> IkSolution:
         """Joint angles putting Sigma_G at the 4x4 world ``target``, checked with forward kinematics.
 
         pybullet's IK (null space towards ``seed``) gives a start, damped least squares on the tool
@@ -163,13 +164,13 @@ class Arm:
         converge within WARM_ITERATIONS steps is pybullet's IK asked, without the restarts.
         The best solution is returned with its position and orientation errors.
         """
-        seed = np.array(seed, dtype=float)
+        start_q = np.array(seed, dtype=float)
         best: IkSolution | None = None
         if not restarts:
-            best = self._refine(target, seed, WARM_ITERATIONS)
+            best = self._refine(target, start_q, WARM_ITERATIONS)
             if _converged(best):
                 return best
-        starts = [seed]
+        starts = [start_q]
         if restarts:
             starts += [np.array(self.spec.home), self._facing(target), *self._restarts]
         for start in starts:
@@ -178,6 +179,7 @@ class Arm:
                 best = solution
             if _converged(best):
                 break
+        assert best is not None  # there is always at least one start
         return best
 
     def _facing(self, target: np.ndarray) -> np.ndarray:
@@ -222,6 +224,7 @@ class Arm:
                                                    positions, zeros, zeros, physicsClientId=self.client)
             jac = np.vstack([np.array(linear)[:, :n], np.array(angular)[:, :n]])
             q = np.clip(q + jac.T @ np.linalg.solve(jac @ jac.T + regularised, error), self.lower, self.upper)
+        assert best is not None  # the loop runs at least once
         return best
 
     def base_origin(self) -> np.ndarray:

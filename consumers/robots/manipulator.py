@@ -63,7 +63,7 @@ def finger_corners(opening: float) -> np.ndarray:
     """
     corners = []
     for link, side in zip(FINGER_LINKS, (1.0, -1.0)):
-        _, joint, _, _, _, half, centre, _ = _LINKS[link]
+        joint, half, centre = _LINKS[link][1], np.asarray(_LINKS[link][5]), _LINKS[link][6]
         for hx in (-half[0], half[0]):
             for hy in (-half[1], half[1]):
                 for hz in (-half[2], half[2]):

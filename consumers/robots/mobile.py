@@ -10,7 +10,7 @@ grasp event, from the plan and the robot's report, with the reason on failure.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
 import msgspec
@@ -28,7 +28,7 @@ from schemas import (
     topics,
 )
 from schemas.conventions.transforms import checked_transform, matrix_pose, pose_matrix
-from schemas.laser import LaserGrasp, LaserGraspResult
+from schemas.laser import LaserGrasp, LaserGraspResult, TrialStage
 
 from ..base import Consumer, Output
 from .manipulator import BASE_JOINT_NAMES, SPEC, MobileManipulator, robot_frame
@@ -39,8 +39,8 @@ from .trajectory import min_jerk_points
 ROBOT = "mobile_manipulator"
 ROBOT_FRAME = "mobile_base"
 """Sigma_R, the frame of the arm targets."""
-STAGES = {"reach": "reach", "approach": "approach", "grasp": "grasp", "lift": "lift", "hold": "lift",
-          "done": "done", "fault": "robot", "idle": "robot"}
+STAGES: dict[str, TrialStage] = {"reach": "reach", "approach": "approach", "grasp": "grasp", "lift": "lift",
+                                 "hold": "lift", "done": "done", "fault": "robot", "idle": "robot"}
 """The robot's TaskResult stage -> the stage a laser trial ended in."""
 
 
@@ -56,6 +56,7 @@ class MobilePlanner(Consumer):
     name = "laser.planner"
     version = "2"
     Params = MobileParams
+    params: MobileParams
     inputs = (topics.TRIAL, topics.LASER_POSE, topics.LASER_GRASP, topics.MOBILE_JOINTS, topics.MOBILE_RESULT)
     outputs = {topics.MOBILE_BASE_GOAL: BaseGoal, topics.MOBILE_GRIPPER_COMMAND: GripperCommand,
                topics.MOBILE_TRAJECTORY: JointTrajectory, topics.LASER_RESULT: LaserGraspResult}
@@ -93,7 +94,7 @@ class MobilePlanner(Consumer):
     def __del__(self) -> None:
         disconnect(getattr(self, "_client", None))
 
-    def _unanswered(self, which, stamp_ns: int) -> list[Output]:
+    def _unanswered(self, which: Callable[[int], bool], stamp_ns: int) -> list[Output]:
         """Results for planned trials the robot never reported on (which(trial) picks them)."""
         gone = sorted(t for t in self._tasks if which(t))
         return [self._result(task.grasp, task.plan, max(stamp_ns, task.grasp.header.stamp_ns), False,
@@ -126,8 +127,8 @@ class MobilePlanner(Consumer):
         missing = [n for n in names if n not in values]
         if missing or not all(math.isfinite(values[n]) for n in names):
             return f"bad robot state on {topics.MOBILE_JOINTS}: joints {', '.join(missing) or 'not finite'}"
-        base = tuple(float(values[n]) for n in BASE_JOINT_NAMES)
-        return base, np.array([values[n] for n in SPEC.joint_names[:len(SPEC.arm_joints)]])
+        x, y, yaw = (float(values[n]) for n in BASE_JOINT_NAMES)
+        return (x, y, yaw), np.array([values[n] for n in SPEC.joint_names[:len(SPEC.arm_joints)]])
 
     def _commands(self, grasp: LaserGrasp, plan: Plan, q: np.ndarray) -> list[Output]:
         """Drive, pre-shape, pre-grasp, approach, close, lift: the robot runs them in this order."""
@@ -136,16 +137,17 @@ class MobilePlanner(Consumer):
         joints = list(SPEC.joint_names[:len(SPEC.arm_joints)])
         home_to_pre = max(float(np.max(np.abs(plan.pregrasp - q))) / p.joint_speed_radps, 0.5)
 
-        def trajectory(purpose: str, path: list[np.ndarray], seconds: float, guarded: bool, last: bool = False):
+        def trajectory(purpose: str, path: list[np.ndarray], seconds: float, guarded: bool, last: bool = False
+                       ) -> Output:
             return topics.MOBILE_TRAJECTORY, JointTrajectory(
                 header=self.header(topics.MOBILE_TRAJECTORY, t0, ROBOT_FRAME), robot=ROBOT, trial=trial,
                 joint_names=joints, points=min_jerk_points(path, seconds, rate), purpose=purpose, guarded=guarded,
                 last=last)
 
-        def gripper(**kwargs) -> Output:
+        def gripper(position: float = 0.0, close: bool = False, stop_load_n: float = 0.0) -> Output:
             return topics.MOBILE_GRIPPER_COMMAND, GripperCommand(
-                header=self.header(topics.MOBILE_GRIPPER_COMMAND, t0), robot=ROBOT, trial=trial,
-                max_effort=p.grip_force_n, **kwargs)
+                header=self.header(topics.MOBILE_GRIPPER_COMMAND, t0), robot=ROBOT, trial=trial, position=position,
+                max_effort=p.grip_force_n, close=close, stop_load_n=stop_load_n)
 
         return [
             (topics.MOBILE_BASE_GOAL, BaseGoal(header=self.header(topics.MOBILE_BASE_GOAL, t0, "world"), robot=ROBOT,
@@ -163,7 +165,7 @@ class MobilePlanner(Consumer):
             self._arm = MobileManipulator(self._client)
         return self._arm
 
-    def _result(self, grasp: LaserGrasp, plan: Plan, stamp_ns: int, success: bool, reason: str, stage: str,
+    def _result(self, grasp: LaserGrasp, plan: Plan, stamp_ns: int, success: bool, reason: str, stage: TrialStage,
                 robot: TaskResult | None = None) -> Output:
         ik = plan.grasp
         return topics.LASER_RESULT, LaserGraspResult(
@@ -179,7 +181,7 @@ class MobilePlanner(Consumer):
         )
 
 
-def _judged(result: TaskResult, params: MobileParams) -> tuple[bool, str, str]:
+def _judged(result: TaskResult, params: MobileParams) -> tuple[bool, str, TrialStage]:
     """(success, reason, stage) of a trial from the robot's report: it held the object and lifted it far enough."""
     stage = STAGES.get(result.stage, "robot")
     if not result.success:

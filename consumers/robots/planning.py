@@ -17,6 +17,7 @@ import msgspec
 import numpy as np
 
 from schemas.conventions.transforms import homogeneous, inverse
+from schemas.laser import TrialStage
 from schemas.layout import LASER_TABLE_CENTRE, LASER_TABLE_SIZE, TABLE_HEIGHT
 
 from .arm import IkSolution
@@ -70,7 +71,7 @@ class Plan:
 
     found: bool
     reason: str = ""
-    stage: str = "reach"
+    stage: TrialStage = "reach"
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
     travel: float = 0.0
     reach_distance: float = 0.0
@@ -99,7 +100,7 @@ def base_candidates(grasp_world: np.ndarray, params: MobileParams, start: tuple[
             x, y = target[0] + standoff * math.cos(bearing), target[1] + standoff * math.sin(bearing)
             ring.append((x, y, math.atan2(target[1] - y, target[0] - x)))
     ring.sort(key=lambda b: (round(math.hypot(b[0] - start[0], b[1] - start[1]), 9), b))
-    return [tuple(start), *ring]
+    return [start, *ring]
 
 
 def clear_of_table(base: Sequence[float], params: MobileParams) -> bool:
@@ -157,6 +158,7 @@ def plan_grasp(arm: MobileManipulator, grasp_laser: np.ndarray, world_from_laser
         nearest = min(distance for _, _, distance in _distances(grasp_laser, world_from_laser, params, start))
         return Plan(False, f"out of reach: no base pose clear of the table within {params.max_travel_m:.1f} m "
                            f"brings the target within {reach:.2f} m (nearest {nearest:.2f} m)", max_reach=reach)
+    assert best is not None  # a reachable base pose was tried
     return Plan(False, f"IK failed: no joint solution within {params.ik_position_tol_m * 100:.0f} cm and "
                        f"{params.ik_orientation_tol_deg:.0f} deg (best {best.position_error * 100:.1f} cm, "
                        f"{math.degrees(best.orientation_error):.1f} deg)",

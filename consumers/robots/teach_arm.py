@@ -83,6 +83,7 @@ class TeachArmPlanner(TeachConsumer):
     name = "teach.arm"
     version = "2"
     Params = TeachArmParams
+    params: TeachArmParams
     inputs = (topics.TRIAL, BASELINE_GRASP, TEACH_COMMAND, topics.TEACH_ARM_JOINTS)
     outputs = {topics.TEACH_ARM_TRAJECTORY: JointTrajectory, topics.TEACH_ARM_GRIPPER_COMMAND: GripperCommand}
 
@@ -113,7 +114,7 @@ class TeachArmPlanner(TeachConsumer):
             return ()
         stamp = event.header.stamp_ns
         if isinstance(event, GraspPoint) and event.source == "baseline" and event.trial == self.trial and event.found:
-            target = down_pose(array(event.position) + [0.0, 0.0, self.params.grasp_height_m], event.theta)
+            target = down_pose(array(event.position) + np.array([0.0, 0.0, self.params.grasp_height_m]), event.theta)
             return self._move(topic, target, stamp, own=True)
         if isinstance(event, RobotCommand) and event.robot == ROBOT and event.trial == self.trial:
             if event.kind == "move_to" and event.target is not None:
@@ -149,7 +150,7 @@ class TeachArmPlanner(TeachConsumer):
         values = np.array([q.x, q.y, q.z, q.w, p.x, p.y, p.z], dtype=float)
         if not np.all(np.isfinite(values)) or not np.any(values[:4]):
             return np.full((4, 4), np.nan)
-        return homogeneous(rotation(q) @ DOWN, array(p) + [0.0, 0.0, self.params.grasp_height_m])
+        return homogeneous(rotation(q) @ DOWN, array(p) + np.array([0.0, 0.0, self.params.grasp_height_m]))
 
     def _move(self, topic: str, target: np.ndarray, stamp_ns: int, own: bool) -> list[Output]:
         """A trajectory to the IK solution of ``target``: minimum-jerk for the arm's own moves, at constant

@@ -23,7 +23,7 @@ def min_jerk_points(path: Sequence[np.ndarray], duration_s: float, rate_hz: floa
     legs = len(knots) - 1
     steps = max(1, round(duration_s * rate_hz))
     seconds = steps / rate_hz
-    progress, rate, acceleration = min_jerk_rates(np.arange(1, steps + 1) / steps)
+    progress, rate, acceleration = (np.asarray(v) for v in min_jerk_rates(np.arange(1, steps + 1) / steps))
     s = progress * legs
     i = np.minimum(s.astype(int), legs - 1)
     leg = np.diff(knots, axis=0)[i]

@@ -152,9 +152,10 @@ class RobotGate:
 
     def _on_done(self, sample: zenoh.Sample) -> None:
         event = decoded(received(sample))
+        trial = getattr(event, "trial", None)
         with self._changed:
-            if event is not None and isinstance(getattr(event, "trial", None), int):
-                self._done.setdefault(event.trial, event.header.stamp_ns)
+            if event is not None and isinstance(trial, int):
+                self._done.setdefault(trial, event.header.stamp_ns)
             self._changed.notify_all()
 
     def ready(self, stamp_ns: int) -> None:

@@ -93,6 +93,7 @@ class RobotBody:
         for shape in pb.getVisualShapeData(self.arm.body, physicsClientId=self.client):
             link, kind, dims, position, orientation, rgba = shape[1], shape[2], shape[3], shape[5], shape[6], shape[7]
             color = [int(round(255 * c)) for c in rgba]
+            archetype: Any
             if kind == pb.GEOM_BOX:
                 archetype = rr.Boxes3D(half_sizes=[np.asarray(dims) / 2], centers=[position], quaternions=[orientation],
                                        colors=[color], fill_mode="solid")
@@ -110,7 +111,7 @@ class RobotBody:
     def pose(self, names: Sequence[str], positions: Sequence[float]) -> list[LinkPose]:
         """Put the joints (and base) at ``positions``; the world frame of the base and of every link."""
         values = dict(zip(names, positions))
-        if all(n in values for n in BASE_JOINT_NAMES):
+        if isinstance(self.arm, MobileManipulator) and all(n in values for n in BASE_JOINT_NAMES):
             self.arm.drive_to([values[n] for n in BASE_JOINT_NAMES])
             self.base = [values[n] for n in BASE_JOINT_NAMES]
         for name, joint in self.joints.items():

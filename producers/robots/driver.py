@@ -14,6 +14,7 @@ from typing import ClassVar
 
 from schemas import Event, RobotFault, TaskResult
 from schemas.conventions.clock import Stamper
+from schemas.robot import TaskStage
 
 Output = tuple[str, Event]
 
@@ -49,7 +50,8 @@ class Driver(ABC):
                 self.result(trial, stamp_ns, False, "fault", f"refused {type(command).__name__}: {reason}",
                             duration_s=duration_s)]
 
-    def result(self, trial: int, stamp_ns: int, success: bool, stage: str, reason: str = "", **fields) -> Output:
+    def result(self, trial: int, stamp_ns: int, success: bool, stage: TaskStage, reason: str = "",
+               **fields: float) -> Output:
         """The trial's TaskResult; the trial's task is over."""
         self.done.add(trial)
         return self.result_topic, TaskResult(header=self.stamper.header(self.result_topic, stamp_ns, "world"),

@@ -40,6 +40,7 @@ from schemas import (
 from schemas.conventions.rng import seeded_rng
 from schemas.conventions.rotations import quaternion_yaw
 from schemas.layout import LASER_TABLE_CENTRE, LASER_TABLE_SIZE, MOBILE_START
+from schemas.robot import TaskStage
 
 from ..scenes.objects import OBJECTS, build_floor, build_object, build_support, build_table
 from .driver import Driver, Output
@@ -146,14 +147,15 @@ class MobileDriver(Driver):
 
     def _execute(self, command: BaseGoal | GripperCommand | JointTrajectory) -> list[Output]:
         world, trial = self.world, command.trial
+        assert world is not None  # on_event refuses commands while there is no world
         problem = world.problem(command)
         if problem:
             return self.refuse(command, trial, problem, self.now_ns, self._elapsed())
         samples: list[tuple[int, JointState | GripperState]] = []
         start_step = world.steps
+        outcome: tuple[bool, TaskStage, str] | None = None
         if isinstance(command, BaseGoal):
             world.drive(command, seeded_rng(self.seed, _LOCALISATION, trial))
-            outcome = None
         elif isinstance(command, GripperCommand):
             outcome = world.grip(command)
         else:
@@ -179,6 +181,7 @@ class MobileDriver(Driver):
 
     def _measured(self) -> dict[str, float]:
         world = self.world
+        assert world is not None
         return {"grip_width_m": world.grip_width, "grip_load_n": world.grip_load, "object_lift_m": world.lift(),
                 "duration_s": self._elapsed()}
 
@@ -192,11 +195,11 @@ class _World:
         position = np.array([truth.pose.position.x, truth.pose.position.y, truth.pose.position.z])
         yaw = quaternion_yaw(truth.pose.orientation)
         build_floor(client)
+        self.object = build_object(client, truth.object_id, position.tolist(), yaw)
         self.bodies = {"table": build_table(client, LASER_TABLE_CENTRE, LASER_TABLE_SIZE),
-                       "support": build_support(client, truth.object_id, position, yaw),
-                       "object": build_object(client, truth.object_id, position, yaw)}
-        self.object = self.bodies["object"]
-        self.base = tuple(MOBILE_START)
+                       "support": build_support(client, truth.object_id, position.tolist(), yaw),
+                       "object": self.object}
+        self.base: tuple[float, float, float] = MOBILE_START
         self.arm = MobileManipulator(client, self.base)
         self.statics = tuple(b for k, b in self.bodies.items() if k != "object" and b is not None)
         for static in self.statics:  # the kinematic base drives past furniture; the map keeps it off the table
@@ -262,14 +265,16 @@ class _World:
         duration = max(distance / p.drive_speed_mps, abs(turn) / p.turn_speed_radps, p.time_step_s)
         steps = max(1, round(duration / p.time_step_s))
         delta = np.array([actual[0] - start[0], actual[1] - start[1], turn])
-        self.base_velocity = tuple(float(v) for v in delta / (steps * p.time_step_s))
+        vx, vy, vyaw = (float(v) for v in delta / (steps * p.time_step_s))
+        self.base_velocity = (vx, vy, vyaw)
         for k in range(1, steps + 1):
-            self.base = tuple(float(v) for v in start + delta * (k / steps))
+            x, y, yaw = (float(v) for v in start + delta * (k / steps))
+            self.base = (x, y, yaw)
             self.arm.drive_to(self.base)
             self._step()
         self.base_velocity = (0.0, 0.0, 0.0)
 
-    def grip(self, command: GripperCommand) -> tuple[bool, str, str] | None:
+    def grip(self, command: GripperCommand) -> tuple[bool, TaskStage, str] | None:
         """Open to the commanded width, or close until the load passes the stop load; an outcome only when the
         gripper closed on nothing (or when the command is the task's last)."""
         if not command.close:
@@ -294,7 +299,7 @@ class _World:
             return False, "grasp", "the gripper closed on nothing: no motor load"
         return (True, "done", "") if command.last else None
 
-    def follow(self, command: JointTrajectory) -> tuple[bool, str, str] | None:
+    def follow(self, command: JointTrajectory) -> tuple[bool, TaskStage, str] | None:
         """Follow the trajectory from the joints' position now; an outcome on an emergency stop or at the task's
         end (after holding still, the object held between both fingers or not)."""
         path = FollowedTrajectory(self._joints(), command.points)
@@ -349,11 +354,11 @@ class _World:
         if record and self.steps % self.every == 0:
             if self.kinematic:
                 position = [*self.target.tolist(), *self.fingers]
-                velocity = [*velocity.tolist(), 0.0, 0.0]
-                effort = self.arm.inverse_dynamics(position, velocity, [*acceleration.tolist(), 0.0, 0.0])
+                speeds = [*self.rates[0].tolist(), 0.0, 0.0]
+                effort = self.arm.inverse_dynamics(position, speeds, [*self.rates[1].tolist(), 0.0, 0.0])
             else:
-                position, velocity, effort = self.arm.joint_states()
-            self.samples.append((self.steps, [*self.base, *position], [*self.base_velocity, *velocity],
+                position, speeds, effort = self.arm.joint_states()
+            self.samples.append((self.steps, [*self.base, *position], [*self.base_velocity, *speeds],
                                  [0.0, 0.0, 0.0, *effort], self._gripper(position)))
 
     def _gripper(self, position: list[float]) -> tuple[float, float, list[str]]:

@@ -104,11 +104,11 @@ class TeachArmDriver(Driver):
             self._path, self._path_ns = FollowedTrajectory(self._joints(), event.points), self._now_ns
             return outputs
         if not event.close:
-            self._arm.hold_fingers(0.5 * event.position, event.max_effort)
+            self.arm.hold_fingers(0.5 * event.position, event.max_effort)
             self._fingers = [0.5 * event.position] * 2
             return outputs
         self._start_dynamics(self._now_ns + round(event.settle_s * 1e9))
-        self._arm.squeeze(self.params.close_speed_mps, event.max_effort)
+        self.arm.squeeze(self.params.close_speed_mps, event.max_effort)
         if not event.last:
             return outputs
         outputs += self._advance(self._dynamic_until)
@@ -118,6 +118,12 @@ class TeachArmDriver(Driver):
                                    "" if held else "the gripper closed on nothing", grip_width_m=width,
                                    grip_load_n=load, duration_s=self._elapsed()))
         return outputs
+
+    @property
+    def arm(self) -> Panda:
+        """The arm, once the first teach trial has built it."""
+        assert self._arm is not None
+        return self._arm
 
     def finish(self) -> Iterable[Output]:
         disconnect(self._client)
@@ -135,7 +141,7 @@ class TeachArmDriver(Driver):
             if not 0.0 <= command.position <= 2 * SPEC.finger_travel + 1e-9:
                 return f"opening {command.position} m is outside [0, {2 * SPEC.finger_travel:.2f}] m"
             return ""
-        problem = trajectory_problem(command.joint_names, command.points, ARM_JOINTS, self._arm.lower, self._arm.upper)
+        problem = trajectory_problem(command.joint_names, command.points, ARM_JOINTS, self.arm.lower, self.arm.upper)
         if problem:
             return problem
         jump = float(np.max(np.abs(np.array(command.points[0].positions) - self._joints())))
@@ -148,7 +154,7 @@ class TeachArmDriver(Driver):
 
     def _joints(self) -> np.ndarray:
         if self._now_ns < self._dynamic_until:
-            return np.array(self._arm.joint_states()[0][:len(SPEC.arm_joints)])
+            return np.array(self.arm.joint_states()[0][:len(SPEC.arm_joints)])
         return self._path.at(self._now_ns - self._path_ns)[0]
 
     def _reset(self, trial: int, stamp_ns: int) -> None:
@@ -159,8 +165,8 @@ class TeachArmDriver(Driver):
             build_table(self._client, (0.0, 0.0), TEACH_TABLE_SIZE)
             self._arm = Panda(self._client, TEACH_ARM_BASE)
         self._trial, self._started_ns = trial, None
-        self._arm.hold(SPEC.home)
-        self._arm.hold_fingers(SPEC.finger_travel, self.params.open_force_n)
+        self.arm.hold(SPEC.home)
+        self.arm.hold_fingers(SPEC.finger_travel, self.params.open_force_n)
         self._origin_ns = self._now_ns = self._dynamic_until = self._path_ns = stamp_ns
         self._path = JointPath.hold(np.array(SPEC.home), 0)
         self._fingers, self._finger_load = [SPEC.finger_travel] * 2, None
@@ -169,7 +175,7 @@ class TeachArmDriver(Driver):
         """Step the dynamics until ``until_ns``, starting from the path's state now."""
         if self._now_ns >= self._dynamic_until:
             q, qd, _ = self._path.at(self._now_ns - self._path_ns)
-            self._arm.set_state([*q, *self._fingers], [*qd, 0.0, 0.0])
+            self.arm.set_state([*q, *self._fingers], [*qd, 0.0, 0.0])
         self._dynamic_until = max(self._dynamic_until, until_ns)
 
     def _advance(self, until_ns: int) -> list[Output]:
@@ -181,10 +187,10 @@ class TeachArmDriver(Driver):
         while self._now_ns + self._step_ns <= until_ns:
             if self._now_ns < self._dynamic_until:
                 self._now_ns += self._step_ns
-                self._arm.hold(self._path.at(self._now_ns - self._path_ns)[0])
+                self.arm.hold(self._path.at(self._now_ns - self._path_ns)[0])
                 pb.stepSimulation(physicsClientId=self._client)
                 if (self._now_ns - self._origin_ns) % self._sample_ns == 0:
-                    position, velocity, effort = self._arm.joint_states()
+                    position, velocity, effort = self.arm.joint_states()
                     outputs += self._samples(position, velocity, effort)
                 if self._now_ns >= self._dynamic_until:
                     self._stand()
@@ -199,7 +205,7 @@ class TeachArmDriver(Driver):
 
     def _stand(self) -> None:
         """The dynamics end: the arm stands where they left it, the fingers' motors keep their loads."""
-        position, _, effort = self._arm.joint_states()
+        position, _, effort = self.arm.joint_states()
         n = len(SPEC.arm_joints)
         self._path, self._path_ns = JointPath.hold(np.array(position[:n]), 0), self._now_ns
         self._fingers, self._finger_load = position[n:], [abs(e) for e in effort[n:]]
@@ -208,7 +214,7 @@ class TeachArmDriver(Driver):
         """The state of the path now: its positions and velocities, torques by inverse dynamics."""
         q, qd, qdd = self._path.at(self._now_ns - self._path_ns)
         position, velocity = [*q.tolist(), *self._fingers], [*qd.tolist(), 0.0, 0.0]
-        effort = self._arm.inverse_dynamics(position, velocity, [*qdd.tolist(), 0.0, 0.0])
+        effort = self.arm.inverse_dynamics(position, velocity, [*qdd.tolist(), 0.0, 0.0])
         if self._finger_load is not None:
             effort[len(q):] = self._finger_load
         return self._samples(position, velocity, effort)
