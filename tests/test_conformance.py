@@ -99,7 +99,7 @@ def test_info_json_lists_the_counts_and_the_foreign_encodings(case: Case, cli) -
     assert (info["messages"], info["start_ns"], info["end_ns"]) == (len(times), min(times, default=0),
                                                                     max(times, default=0))
     assert info["topics"] == [{"topic": topic, "schema": "Example", "schema_encoding": "c", "message_encoding": "a",
-                               "messages": n, "rate_hz": None, "losses": {}}
+                               "messages": n, "rate_hz": None, "losses": {}, "plugin": "", "tail_known": None}
                               for topic, n in sorted(case.topics.items())]
     assert info["metadata"] == {m.name: m.metadata for m in case.of_type(Metadata)}
     assert info["attachments"] == [{"name": a.name, "media_type": a.media_type, "bytes": len(a.data)}
@@ -153,7 +153,8 @@ def test_play_publishes_every_message(case: Case, cli, verbs) -> None:
     _require("play", verbs)
     path = case.mcap
     result = cli("play", path, "--rate", "0", "--listen", free_endpoint()).ok()
-    assert " ".join(result.stderr.split()) == f"published {sum(case.topics.values())} messages from {path}"
+    said = " ".join(result.stderr.split())  # after a warning that no subscriber listens, if none does
+    assert said.endswith(f"published {sum(case.topics.values())} messages from {path}")
 
 
 def test_nothing_under_tests_reads_outside_the_repository() -> None:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import io
 import stat
+import struct
+import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,7 +22,7 @@ from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema, 
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.summary import Summary
 
-from eventlog.errors import EventlogError
+from eventlog.errors import EventlogError, warn
 from eventlog.files.chunks import ChunkError, chunk_records, overlapping_groups, split_records
 from eventlog.files.codec import decodable, decode
 from eventlog.files.storage import is_url, open_url
@@ -28,6 +30,9 @@ from schemas import Event
 
 MAGIC = b"\x89MCAP0\r\n"
 CUT_SHORT = "the file is cut short (its writer did not finish it)"
+_FOOTER = struct.Struct("<BQQQI")
+"""Footer record: opcode, length, summary_start, summary_offset_start, summary_crc."""
+_OP_FOOTER = 0x02
 _DECODE_ERRORS = (ValueError, TypeError)
 """What decoding a message can raise; msgspec recurses into nesting, so deep JSON overflows it."""
 _READ_ERRORS = Exception
@@ -115,6 +120,10 @@ class LogReader:
         self.close()
 
     def _read_summary(self) -> Summary | None:
+        """The summary when the footer's CRC vouches for it; else None, so that the file is read linearly."""
+        if not summary_crc_ok(self._file):
+            warn(f"{self.path}: the summary fails its CRC check; reading the file linearly instead of by its index")
+            return None
         try:
             self._file.seek(0)
             return SeekingReader(self._file, validate_crcs=True).get_summary()
@@ -302,6 +311,31 @@ def _refuse_special(path: Path) -> None:
     for test, kind in _SPECIAL:
         if test(mode):
             raise EventlogError(f"{path}: is {kind}, not an MCAP file (eventlog reads regular files only)")
+
+
+def summary_crc_ok(f: IO[bytes]) -> bool:
+    """Whether the summary section matches the footer's CRC (True when there is none, or no CRC to check).
+
+    The CRC covers the summary from ``summary_start`` up to the footer's own CRC field.
+    """
+    size = _file_size(f)
+    if size < 2 * len(MAGIC) + _FOOTER.size:
+        return True
+    footer_at = size - len(MAGIC) - _FOOTER.size
+    f.seek(footer_at)
+    opcode, _, summary_start, _, crc = _FOOTER.unpack(f.read(_FOOTER.size))
+    if opcode != _OP_FOOTER or crc == 0 or summary_start == 0:
+        return True
+    if not len(MAGIC) <= summary_start <= footer_at:
+        return False
+    f.seek(summary_start)
+    left, running = footer_at + _FOOTER.size - 4 - summary_start, 0
+    while left > 0:
+        block = f.read(min(left, 1 << 20))
+        if not block:
+            return False
+        running, left = zlib.crc32(block, running), left - len(block)
+    return running == crc
 
 
 def _file_size(f: IO[bytes]) -> int:
