@@ -181,7 +181,7 @@ def play(
     While playing, zenoh queries on _eventlog/player/{pause,resume,step,seek,rate,status} control it
     (seek and rate take the number as payload); on a terminal: space pauses, s steps, + and - change the rate.
     """
-    from eventlog.bus.player import Player, PlayOptions
+    from eventlog.bus.player import Player, PlayOptions, check_remap
     from eventlog.cli.play_keys import keyboard_controls
     from eventlog.files.reader import LogReader
 
@@ -195,7 +195,8 @@ def play(
                           loop=loop, remap=parse_remap(remap or []), start_paused=start_paused, clock_hz=clock)
     zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
     stop = stop_on_signals()
-    LogReader(file).close()  # a bad file is refused before the bus is tried
+    with LogReader(file) as reader:  # a bad file or remap is refused before the bus is tried
+        check_remap(options.remap or {}, sorted({c.topic for c in reader.contents.channels.values()}))
     session = zenoh_args.open(listens=False, connect_timeout_s=CONNECT_TIMEOUT_S)
     try:
         player = Player(file, session, options, stop=stop, on_warning=lambda m: err.print(f"warning: {m}"))
