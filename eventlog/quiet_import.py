@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import importlib.abc
 import os
 import sys
 
@@ -22,3 +23,25 @@ def import_silently(name: str) -> None:
         os.dup2(saved[1], 2)
         for fd in (*saved, devnull):
             os.close(fd)
+
+
+class _QuietFinder(importlib.abc.MetaPathFinder):
+    """Loads the named modules through ``import_silently`` the first time anything imports them."""
+
+    def __init__(self, names: frozenset[str]):
+        self.names = names
+
+    def find_spec(self, name: str, path: object = None, target: object = None) -> None:
+        if name in self.names and name not in sys.modules:
+            sys.meta_path.remove(self)  # the real import below must find the real module
+            try:
+                import_silently(name)
+            finally:
+                sys.meta_path.insert(0, self)
+        return None  # the module is in sys.modules now (or failed loudly): the normal machinery takes over
+
+
+def quiet_on_import(*names: str) -> None:
+    """Make the first import of ``names``, wherever it happens later, silent (the CLI's verbs import lazily)."""
+    if not any(isinstance(f, _QuietFinder) for f in sys.meta_path):
+        sys.meta_path.insert(0, _QuietFinder(frozenset(names)))

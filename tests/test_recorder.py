@@ -12,10 +12,11 @@ import msgspec
 import zenoh
 
 from eventlog import __version__
-from eventlog.bus.recorder import RECORDING_METADATA, Recorder, TopicStats
+from eventlog.bus.recorder import Recorder, TopicStats
 from eventlog.bus.session import LAST_SEQ_ROOT, EventPublisher
 from eventlog.files.codec import encode
 from eventlog.files.reader import LogReader
+from eventlog.files.writer import RECORDING_METADATA
 from eventlog.runtime.recording import wait_until_connected
 from schemas import Header, InvalidMessage, LaserSample, RawImage, topics
 from tests.log_support import START_NS, laser, stream

@@ -27,11 +27,11 @@ import psutil
 
 from eventlog.bench.record import recorder_command
 from eventlog.bench.sensors import SENSOR_SET
-from eventlog.bus.recorder import RECORDER_METADATA, RECORDING_METADATA
 from eventlog.bus.session import free_endpoint
 from eventlog.errors import EventlogError
 from eventlog.files.info import json_values
 from eventlog.files.reader import LogReader
+from eventlog.files.writer import RECORDER_METADATA, RECORDING_METADATA
 
 FLAT_MIB = 16.0
 """Resident growth over the steady part below which memory counts as flat."""

@@ -33,7 +33,7 @@ from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON, PROTOBUF, decodable, decode, encode, event_type
 from eventlog.files.protobuf import seq_of
 from eventlog.files.size import SizeLimitReached, file_size_limit, metadata_size
-from eventlog.files.writer import LogWriter, session_metadata
+from eventlog.files.writer import RECORDER_METADATA, RECORDING_METADATA, LogWriter, session_metadata
 from schemas import Event, Header, InvalidMessage, topics
 
 QUEUE_BYTES = 256 * 1024 * 1024
@@ -51,9 +51,6 @@ CONTROL_KEY = "_eventlog/recorder"
 (the status, or ``{"error": ...}``); ``snapshot`` replies once the file is written."""
 CONTROL_COMMANDS = ("pause", "resume", "snapshot", "status")
 SNAPSHOT_WAIT_S = 30.0
-RECORDING_METADATA = "recording"
-RECORDER_METADATA = "recorder"
-"""The recorder's own figures: write latency percentiles, peak queue fill."""
 STOPPED_AFTER_S = 1.0
 """A topic silent this long (or ten of its periods, when longer) as recording ends has stopped."""
 MAX_CHANNELS = 4096

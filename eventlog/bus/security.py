@@ -15,10 +15,12 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-
-import zenoh
+from typing import TYPE_CHECKING
 
 from eventlog.errors import EventlogError
+
+if TYPE_CHECKING:
+    import zenoh
 
 LOOPBACK_NAMES = frozenset({"localhost", "localhost.localdomain"})
 

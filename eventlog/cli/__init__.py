@@ -5,11 +5,11 @@ from __future__ import annotations
 import os
 import sys
 
-from eventlog.quiet_import import import_silently
+from eventlog.quiet_import import quiet_on_import
 
-# pybullet prints its build time on stderr when first imported; load it quietly here, once, so that every
-# command's output (one-line errors, JSON) stays clean.
-import_silently("pybullet")
+# pybullet prints its build time when first imported; whichever verb imports it, it loads quietly, so that
+# every command's output (one-line errors, JSON) stays clean. Verbs import their implementations lazily.
+quiet_on_import("pybullet")
 
 # Importing the verb modules registers their commands, listed by --help in this order.
 from eventlog.cli import (  # noqa: E402

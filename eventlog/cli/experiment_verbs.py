@@ -7,10 +7,10 @@ from typing import Annotated
 
 import typer
 
-from eventlog.cli.console import out
+from eventlog.cli.console import err, out
 from eventlog.cli.options import app
-from eventlog.experiments.train import train_app
 
+train_app = typer.Typer(no_args_is_help=True, help="Train the models the consumers take as files.")
 app.add_typer(train_app, name="train")
 experiment_app = typer.Typer(no_args_is_help=True, help="The papers' experiments, end to end.")
 app.add_typer(experiment_app, name="experiment")
@@ -73,3 +73,25 @@ def demo(
     from eventlog.experiments.run import output_directory
 
     run_demo(output_directory(output, str(output), force=True), seed)
+
+
+@train_app.command("finddd")
+def train_finddd_command(
+    recordings: Annotated[list[Path], typer.Argument(help="Teach recordings with ShirtTruth.", exists=True,
+                                                     dir_okay=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model file to write (JSON).")],
+    pixels: Annotated[int, typer.Option(help="Training pixels drawn per trial.")] = 1500,
+    raise_mm: Annotated[float, typer.Option(help="Height above the shirt surface that labels a lapel pixel.")] = 4.0,
+    front_mm: Annotated[float, typer.Option(help="Lapel pixels lie below this shirt-frame x (0 = neck centre).")] = 0.0,
+    seed: Annotated[int, typer.Option(help="Seed of the pixel draw.")] = 0,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite the output.")] = False,
+) -> None:
+    """Fit the FINDDD lapel model (logistic regression) on labelled recordings."""
+    from eventlog.experiments.train import train_finddd
+
+    report = train_finddd(recordings, output, pixels=pixels, raise_mm=raise_mm, front_mm=front_mm, seed=seed,
+                          force=force)
+    for line in report.skipped:
+        err.print(f"skipped {line}")
+    out.print(f"{report.output}: {report.trials} trials, {report.pixels} pixels ({report.positives} lapel), "
+              f"{len(report.skipped)} trials skipped, sha256 {report.sha256}")

@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.table import Table
 
-from eventlog.bus.session import KEY_ROOT, ZenohArgs
 from eventlog.cli.console import err, human_bytes, out
 from eventlog.cli.options import (
     CONNECT_TIMEOUT_S,
@@ -32,6 +31,7 @@ from eventlog.files.writer import CHUNK_BYTES
 
 if TYPE_CHECKING:
     from eventlog.bus.recorder import Recorder
+    from eventlog.bus.session import ZenohArgs
     from eventlog.runtime.scenarios import ScenarioArgs
 
 
@@ -75,6 +75,7 @@ def record(
     from eventlog.bus.keys import check_keyexpr
     from eventlog.bus.record_files import FilePlan
     from eventlog.bus.recorder import Recorder
+    from eventlog.bus.session import KEY_ROOT
     from eventlog.cli.record_status import status_line, topic_filter
     from eventlog.files.output import check_output
 

@@ -6,15 +6,18 @@ import math
 import signal
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-import zenoh
 
 from eventlog.bus.security import Security, exposure_warning
-from eventlog.bus.session import ZenohArgs, zenoh_config
 from eventlog.cli.console import err
 from eventlog.errors import EventlogError
+
+if TYPE_CHECKING:
+    import zenoh
+
+    from eventlog.bus.session import ZenohArgs
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Record, replay, diff and view robot grasping experiments.")
@@ -62,6 +65,8 @@ def security_options(
 def session_args(listen: list[str] | None, connect: list[str] | None, mode: str | None = None,
                config: Path | None = None, multicast_scouting: bool = False) -> ZenohArgs:
     """A verb's zenoh options with the links' security; warns when it would listen beyond loopback unsecured."""
+    from eventlog.bus.session import ZenohArgs, zenoh_config
+
     args = ZenohArgs(listen or [], connect or [], mode, config, multicast_scouting, _security)
     zenoh_config(args.listen, args.connect, **args.options())  # a bad endpoint or file: its error, not a warning
     warning = exposure_warning(args.listen, _security)

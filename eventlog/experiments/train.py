@@ -1,18 +1,13 @@
-"""``eventlog train finddd``: fit the lapel model on labelled teach recordings."""
+"""Training the lapel model (``eventlog train finddd``) on labelled teach recordings."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
 
 import msgspec
-import typer
 
-from eventlog.cli.console import err, out
 from eventlog.errors import EventlogError
-
-train_app = typer.Typer(no_args_is_help=True, help="Train the models the consumers take as files.")
 
 
 @dataclass
@@ -61,23 +56,3 @@ def train_finddd(recordings: list[Path], output: Path, *, pixels: int = 1500, ra
     model = decode_lapel_model(data)
     return TrainReport(output=output, sha256=model_sha256(data), trials=model.trials, pixels=model.pixels,
                        positives=model.positives, skipped=skipped)
-
-
-@train_app.command("finddd")
-def finddd_command(
-    recordings: Annotated[list[Path], typer.Argument(help="Teach recordings with ShirtTruth.", exists=True,
-                                                     dir_okay=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Model file to write (JSON).")],
-    pixels: Annotated[int, typer.Option(help="Training pixels drawn per trial.")] = 1500,
-    raise_mm: Annotated[float, typer.Option(help="Height above the shirt surface that labels a lapel pixel.")] = 4.0,
-    front_mm: Annotated[float, typer.Option(help="Lapel pixels lie below this shirt-frame x (0 = neck centre).")] = 0.0,
-    seed: Annotated[int, typer.Option(help="Seed of the pixel draw.")] = 0,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite the output.")] = False,
-) -> None:
-    """Fit the FINDDD lapel model (logistic regression) on labelled recordings."""
-    report = train_finddd(recordings, output, pixels=pixels, raise_mm=raise_mm, front_mm=front_mm, seed=seed,
-                          force=force)
-    for line in report.skipped:
-        err.print(f"skipped {line}")
-    out.print(f"{report.output}: {report.trials} trials, {report.pixels} pixels ({report.positives} lapel), "
-              f"{len(report.skipped)} trials skipped, sha256 {report.sha256}")

@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import Any
 
 from eventlog import plugins
-from eventlog.bus.recorder import RECORDING_METADATA
 from eventlog.files.reader import LogReader
 from eventlog.files.storage import size_of
+from eventlog.files.writer import RECORDING_METADATA
 
 LOSS_FIELDS = ("dropped", "gaps", "restarts", "invalid", "oversized")
 

@@ -31,6 +31,10 @@ CHUNK_BYTES = 4 * 1024 * 1024
 SESSION_METADATA = "session"
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 """Chunk compressions by the name the options take."""
+RECORDING_METADATA = "recording"
+"""Per topic: what the recorder received, wrote and lost (the losses ``info`` shows)."""
+RECORDER_METADATA = "recorder"
+"""The recorder's own figures: write latency percentiles, peak queue fill."""
 
 
 class LogWriter:
