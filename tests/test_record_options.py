@@ -11,9 +11,10 @@ import pytest
 import zenoh
 
 from eventlog.bus.record_files import FilePlan
-from eventlog.bus.recorder import RECORDING_METADATA, Recorder
+from eventlog.bus.recorder import Recorder
 from eventlog.bus.session import EventPublisher
 from eventlog.files.reader import LogReader
+from eventlog.files.writer import RECORDING_METADATA
 from eventlog.runtime.recording import wait_until_connected
 from schemas import topics
 from tests.faults_support import publisher_to, start_recorder, stop_recorder

@@ -220,7 +220,8 @@ def protobuf_vs_json(protobuf: dict[str, Any], json: dict[str, Any]) -> dict[str
 def codec_ms(workload: Workload, repeat: int = 1) -> dict[str, float]:
     """Milliseconds per event to encode a workload's events from their Structs and to decode them back (the
     producer's and the recorder's or reader's share), each the best of ``repeat`` passes."""
-    events = [decode(workload.schema, p, workload.encoding, seq) for seq, p in enumerate(workload.payloads)]
+    events = [e for seq, p in enumerate(workload.payloads)
+              if isinstance(e := decode(workload.schema, p, workload.encoding, seq), Event)]
     as_bytes = encode_json if workload.encoding == JSON else encode
 
     def best_ms(work) -> float:

@@ -487,6 +487,11 @@ class Recorder:
             stats.gaps += max(0, announced - last - self._pending_drops.get(topic, 0))
             stats.tail_known = True
 
+    def _file_writer(self) -> LogWriter:
+        """The open file's writer (samples are only written while a file is open)."""
+        assert self._writer is not None, "no file open"
+        return self._writer
+
     def _write(self, sample: _Sample) -> None:
         with self._lock:  # a new file may have started since the sample was queued: its stats are new too
             stats = self._stats(sample.key)
@@ -519,19 +524,19 @@ class Recorder:
         if stats.schema and stats.schema != sample.schema:
             self._write_invalid(sample, stats, f"schema {sample.schema} on a topic recorded as {stats.schema}")
             return
-        if self._writer.encoding(sample.key) not in (None, sample.encoding):
+        if self._file_writer().encoding(sample.key) not in (None, sample.encoding):
             self._write_invalid(sample, stats, f"{sample.encoding} message on a topic recorded as "
-                                f"{self._writer.encoding(sample.key)}")
+                                f"{self._file_writer().encoding(sample.key)}")
             return
-        channel = self._writer.channel(sample.key, sample.schema, message_encoding=sample.encoding)
-        self._writer.write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
+        channel = self._file_writer().channel(sample.key, sample.schema, message_encoding=sample.encoding)
+        self._file_writer().write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
         self._count_sequence(sample, header.seq, stats)
         self._counted(sample, stats, header.stamp_ns)
         self._latest_ns = max(self._latest_ns, header.stamp_ns)
 
     def _write_foreign(self, sample: _Sample, stats: TopicStats) -> None:
         """A sample on a foreign topic: written as it came, stamped with its arrival, its schema as served."""
-        encoding = self._writer.encoding(sample.key) or sample.encoding
+        encoding = self._file_writer().encoding(sample.key) or sample.encoding
         if (stats.messages and stats.schema != sample.schema) or encoding != sample.encoding:
             self._write_invalid(sample, stats, f"{sample.encoding};{sample.schema} on a topic recorded as "
                                 f"{encoding};{stats.schema}")
@@ -541,13 +546,13 @@ class Recorder:
             self.refused["schemas"] += 1
             return
         schema_encoding, schema_data = known
-        channel = self._writer.channel(sample.key, sample.schema, schema_encoding=schema_encoding,
+        channel = self._file_writer().channel(sample.key, sample.schema, schema_encoding=schema_encoding,
                                        schema_data=schema_data, message_encoding=sample.encoding)
         try:
             seq = seq_of(sample.attachment)  # a player's samples carry the recorded sequence
         except ValueError:
             seq = stats.messages
-        self._writer.write_bytes(channel, sample.payload, sample.received_ns, sample.received_ns, seq)
+        self._file_writer().write_bytes(channel, sample.payload, sample.received_ns, sample.received_ns, seq)
         self._counted(sample, stats, sample.received_ns)
 
     def _foreign_schema(self, name: str) -> tuple[str, bytes] | None:
@@ -592,8 +597,8 @@ class Recorder:
         event = InvalidMessage(header=Header(seq=invalid.messages, stamp_ns=self._latest_ns, frame_id=""),
                                topic=sample.key, schema=sample.schema, error=error, payload=sample.payload)
         data = encode(event)
-        channel = self._writer.channel(topics.INVALID, InvalidMessage.__schema__)
-        self._writer.write_bytes(channel, data, self._latest_ns, sample.received_ns, invalid.messages)
+        channel = self._file_writer().channel(topics.INVALID, InvalidMessage.__schema__)
+        self._file_writer().write_bytes(channel, data, self._latest_ns, sample.received_ns, invalid.messages)
         stats.invalid += 1
         invalid.schema = InvalidMessage.__schema__
         invalid.messages += 1
