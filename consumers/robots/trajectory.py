@@ -42,6 +42,17 @@ def constant_velocity_point(start: np.ndarray, goal: np.ndarray, duration_s: flo
                                 accelerations=[0.0] * len(goal), time_from_start_ns=round(duration_s * 1e9))
 
 
+class Standing:
+    """Joints standing still at ``q``: the path of a robot with no trajectory to follow."""
+
+    def __init__(self, q: np.ndarray):
+        self.goal = np.asarray(q, dtype=float)
+
+    def at(self, elapsed_ns: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rest = np.zeros_like(self.goal)
+        return self.goal, rest, rest
+
+
 class FollowedTrajectory:
     """A trajectory as a robot follows it: from ``start`` (its joints when it begins) through its points."""
 
@@ -71,9 +82,10 @@ class FollowedTrajectory:
 
 
 def trajectory_problem(joint_names: Sequence[str], points: Sequence[JointTrajectoryPoint], expected: Sequence[str],
-                       lower: np.ndarray, upper: np.ndarray) -> str:
+                       lower: np.ndarray, upper: np.ndarray, joints: np.ndarray, max_jump: float) -> str:
     """Why a robot cannot follow a trajectory ('' when it can): wrong joints, no points, values not finite,
-    times not increasing, positions beyond the joint limits."""
+    times not increasing, positions beyond the joint limits, a first point more than ``max_jump`` from the
+    ``joints`` the robot is at."""
     if list(joint_names) != list(expected):
         return f"joints {list(joint_names)} are not the arm's {list(expected)}"
     if not points:
@@ -92,4 +104,7 @@ def trajectory_problem(joint_names: Sequence[str], points: Sequence[JointTraject
     if np.any(beyond):
         j = int(np.nonzero(beyond.any(axis=0))[0][0])
         return f"joint {expected[j]} goes beyond its limits [{lower[j]:.3f}, {upper[j]:.3f}] rad"
+    jump = float(np.max(np.abs(positions[0] - joints)))
+    if jump > max_jump:
+        return f"the first point is {jump:.2f} rad from the joints (at most {max_jump} rad)"
     return ""

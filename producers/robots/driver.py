@@ -8,15 +8,18 @@ task ends with a TaskResult saying so; the robot takes the next trial's commands
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterable
 from typing import ClassVar
 
-from schemas import Event, RobotFault, TaskResult
+from schemas import Event, GripperCommand, RobotFault, TaskResult
 from schemas.conventions.clock import Stamper
 from schemas.robot import TaskStage
 
 Output = tuple[str, Event]
+CLOSED = 0.001
+"""Finger opening (m, each) at which a gripper counts as closed on nothing."""
 
 
 class Driver(ABC):
@@ -57,3 +60,14 @@ class Driver(ABC):
         return self.result_topic, TaskResult(header=self.stamper.header(self.result_topic, stamp_ns, "world"),
                                              robot=self.robot, trial=trial, success=success, stage=stage,
                                              reason=reason, **fields)
+
+
+def gripper_problem(command: GripperCommand, finger_travel: float) -> str:
+    """Why a gripper whose fingers each travel ``finger_travel`` cannot take ``command`` ('' when it can)."""
+    values = (command.position, command.max_effort, command.stop_load_n, command.settle_s)
+    if not all(math.isfinite(v) for v in values) or command.max_effort <= 0.0 or command.stop_load_n < 0.0 \
+            or not 0.0 <= command.settle_s <= 60.0:
+        return "the gripper command's effort (above 0), stop load (at least 0) and settle time (0-60 s) must be finite"
+    if not 0.0 <= command.position <= 2 * finger_travel + 1e-9:
+        return f"opening {command.position} m is outside [0, {2 * finger_travel:.2f}] m"
+    return ""

@@ -43,11 +43,9 @@ from schemas.layout import LASER_TABLE_CENTRE, LASER_TABLE_SIZE, MOBILE_START
 from schemas.robot import TaskStage
 
 from ..scenes.objects import OBJECTS, build_floor, build_object, build_support, build_table
-from .driver import Driver, Output
+from .driver import CLOSED, Driver, Output, gripper_problem
 
 NAMES = BASE_JOINT_NAMES + SPEC.joint_names
-CLOSED = 0.001
-"""Finger opening (m, each) at which the gripper counts as closed on nothing."""
 _LOCALISATION = 7
 """The random stream of the base's self-localisation error: seeded_rng(seed, _LOCALISATION, trial)."""
 OPEN_FORCE_N = 20.0
@@ -233,21 +231,10 @@ class _World:
                 return f"the base goal is {distance:.1f} m away, beyond {self.params.max_goal_m:.0f} m"
             return ""
         if isinstance(command, GripperCommand):
-            if not (math.isfinite(command.position) and 0.0 <= command.position <= 2 * SPEC.finger_travel + 1e-9):
-                return f"opening {command.position} m is outside [0, {2 * SPEC.finger_travel:.2f}] m"
-            if not (math.isfinite(command.max_effort) and command.max_effort > 0.0
-                    and math.isfinite(command.stop_load_n) and command.stop_load_n >= 0.0):
-                return "the gripper effort and stop load must be finite, the effort above 0"
-            return ""
+            return gripper_problem(command, SPEC.finger_travel)
         n = len(SPEC.arm_joints)
-        problem = trajectory_problem(command.joint_names, command.points, SPEC.joint_names[:n],
-                                     self.arm.lower, self.arm.upper)
-        if problem:
-            return problem
-        jump = float(np.max(np.abs(np.array(command.points[0].positions) - self._joints())))
-        if jump > self.params.max_jump_rad:
-            return f"the first point is {jump:.2f} rad from the joints (at most {self.params.max_jump_rad} rad)"
-        return ""
+        return trajectory_problem(command.joint_names, command.points, SPEC.joint_names[:n], self.arm.lower,
+                                  self.arm.upper, self._joints(), self.params.max_jump_rad)
 
     def _joints(self) -> np.ndarray:
         return self.target if self.kinematic else self.arm.arm_q()

@@ -18,11 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from consumers.robots.joint_path import JointPath
 from consumers.robots.panda import SPEC, Panda
 from consumers.robots.sim import connect, disconnect
 from consumers.robots.teach_arm import ARM_JOINTS, ROBOT
-from consumers.robots.trajectory import FollowedTrajectory, trajectory_problem
+from consumers.robots.trajectory import FollowedTrajectory, Standing, trajectory_problem
 from schemas import (
     Event,
     GripperCommand,
@@ -37,10 +36,7 @@ from schemas import (
 from schemas.layout import TEACH_ARM_BASE, TEACH_TABLE_SIZE
 
 from ..scenes.objects import build_table
-from .driver import Driver, Output
-
-CLOSED = 0.001
-"""Finger opening (m, each) at which the gripper counts as closed on nothing."""
+from .driver import CLOSED, Driver, Output, gripper_problem
 
 
 @dataclass(frozen=True)
@@ -74,7 +70,7 @@ class TeachArmDriver(Driver):
         self._origin_ns = self._now_ns = 0
         """The trial's start (JointState samples fall on a grid from it) and the arm's clock."""
         self._started_ns: int | None = None
-        self._path: JointPath | FollowedTrajectory = JointPath.hold(np.array(SPEC.home), 0)
+        self._path: Standing | FollowedTrajectory = Standing(np.array(SPEC.home))
         self._path_ns = 0
         """When the current path started."""
         self._fingers = [SPEC.finger_travel] * 2
@@ -135,19 +131,9 @@ class TeachArmDriver(Driver):
 
     def _problem(self, command: JointTrajectory | GripperCommand) -> str:
         if isinstance(command, GripperCommand):
-            values = (command.position, command.max_effort, command.settle_s)
-            if not all(np.isfinite(values)) or command.max_effort <= 0 or not 0 <= command.settle_s <= 60:
-                return "the gripper command's opening, effort (above 0) and settle time (0-60 s) must be finite"
-            if not 0.0 <= command.position <= 2 * SPEC.finger_travel + 1e-9:
-                return f"opening {command.position} m is outside [0, {2 * SPEC.finger_travel:.2f}] m"
-            return ""
-        problem = trajectory_problem(command.joint_names, command.points, ARM_JOINTS, self.arm.lower, self.arm.upper)
-        if problem:
-            return problem
-        jump = float(np.max(np.abs(np.array(command.points[0].positions) - self._joints())))
-        if jump > self.params.max_jump_rad:
-            return f"the first point is {jump:.2f} rad from the joints (at most {self.params.max_jump_rad} rad)"
-        return ""
+            return gripper_problem(command, SPEC.finger_travel)
+        return trajectory_problem(command.joint_names, command.points, ARM_JOINTS, self.arm.lower, self.arm.upper,
+                                  self._joints(), self.params.max_jump_rad)
 
     def _elapsed(self) -> float:
         return (self._now_ns - (self._started_ns or self._now_ns)) / 1e9
@@ -168,7 +154,7 @@ class TeachArmDriver(Driver):
         self.arm.hold(SPEC.home)
         self.arm.hold_fingers(SPEC.finger_travel, self.params.open_force_n)
         self._origin_ns = self._now_ns = self._dynamic_until = self._path_ns = stamp_ns
-        self._path = JointPath.hold(np.array(SPEC.home), 0)
+        self._path = Standing(np.array(SPEC.home))
         self._fingers, self._finger_load = [SPEC.finger_travel] * 2, None
 
     def _start_dynamics(self, until_ns: int) -> None:
@@ -207,7 +193,7 @@ class TeachArmDriver(Driver):
         """The dynamics end: the arm stands where they left it, the fingers' motors keep their loads."""
         position, _, effort = self.arm.joint_states()
         n = len(SPEC.arm_joints)
-        self._path, self._path_ns = JointPath.hold(np.array(position[:n]), 0), self._now_ns
+        self._path, self._path_ns = Standing(np.array(position[:n])), self._now_ns
         self._fingers, self._finger_load = position[n:], [abs(e) for e in effort[n:]]
 
     def _state(self) -> list[Output]:
