@@ -13,6 +13,10 @@ from eventlog.bench.record import HEIGHT, WIDTH, depth_frames, depth_surface, ki
 def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(cli) -> None:
     report = json.loads(cli("bench", "record", "--small", "300", "--frames", "3", "--repeat", "1").ok().stdout)
     assert report["bench"] == "record"
+    modes = report["record_modes"]
+    assert all(modes[m]["recorded_messages"] == 300 for m in ("plain", "split", "snapshot"))
+    assert modes["split"]["files"] >= 2 and modes["snapshot"]["files"] == 1
+    assert modes["split"]["ratio_to_plain"] > 0 and modes["snapshot"]["ratio_to_plain"] > 0
     assert report["machine"]["cpu_count"] >= 1 and report["machine"]["python"].startswith("CPython 3.")
     assert {"eventlog", "eclipse-zenoh", "mcap", "msgspec"} <= set(report["versions"])
     for name, count in (("small_events", 300), ("depth_frames", 3), ("depth_frames_json", 3)):

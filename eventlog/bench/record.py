@@ -161,6 +161,69 @@ def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
             "file_bytes": output.stat().st_size}
 
 
+SPLIT_FILES = 4
+"""The split-mode run splits the workload into about this many files (by ``--max-bytes``, at least 8 KiB)."""
+SNAPSHOT_S = 3600.0
+
+
+def record_mode(workload: Workload, output: Path, mode: str) -> dict[str, Any]:
+    """Publish the workload into an ``eventlog record`` process in ``mode``: ``plain``, ``split`` by its size
+    into about ``SPLIT_FILES`` files, or ``snapshot`` (written on a query at the end). Timed from the first
+    sample until the recorder has exited with every file closed."""
+    endpoint = free_endpoint()
+    split = max(8 * 1024, workload.payload_bytes // SPLIT_FILES)
+    extra = {"plain": [], "split": ["--max-bytes", str(split), "--chunk-bytes", str(split // 4)],
+             "snapshot": ["--snapshot", str(SNAPSHOT_S)]}[mode]
+    recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint, *extra),
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert recorder.stderr is not None  # PIPE
+    try:
+        recorder.stderr.readline()  # "recording ... (Ctrl-C to stop)": listening and subscribed
+        session = open_session([], [endpoint])
+        try:
+            flow = FlowControl(session, window=0)
+            publisher = EventPublisher(session)
+            wait_until_connected(session)
+            start = time.perf_counter()
+            for seq, payload in enumerate(workload.payloads):
+                publisher.publish_bytes(workload.topic, payload, workload.schema, workload.encoding, seq)
+            flow.wait(len(workload.payloads), timeout_s=STOP_TIMEOUT_S)
+            if mode == "snapshot":
+                replies = list(session.get("_eventlog/recorder/snapshot", timeout=STOP_TIMEOUT_S))
+                if not replies or replies[0].ok is None:
+                    raise EventlogError("the recorder wrote no snapshot")
+            recorder.send_signal(signal.SIGTERM)
+            recorder.wait(STOP_TIMEOUT_S)
+            closed = time.perf_counter()
+            publisher.close()
+            flow.close()
+        finally:
+            session.close()
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+    if recorder.returncode != 0:
+        raise EventlogError(f"the recorder failed: {recorder.stderr.read().strip()}")
+    files = sorted(output.parent.glob(f"{output.stem}_*{output.suffix}")) if mode != "plain" else [output]
+    recorded = 0
+    for path in files:
+        with LogReader(path) as reader:
+            recorded += reader.contents.statistics.message_count
+    return {**throughput(len(workload.payloads), workload.payload_bytes, closed - start),
+            "recorded_messages": recorded, "files": len(files)}
+
+
+def record_modes(workload: Workload, workdir: Path, repeat: int = 1) -> dict[str, Any]:
+    """Plain, split and snapshot recording of one workload in the same run (best of ``repeat`` each), with each
+    mode's throughput as a ratio to plain recording."""
+    runs = {mode: best([record_mode(workload, workdir / f"{workload.name}-{mode}-{i}.mcap", mode)
+                        for i in range(repeat)]) for mode in ("plain", "split", "snapshot")}
+    for mode in ("split", "snapshot"):
+        runs[mode]["ratio_to_plain"] = round(runs[mode]["messages_per_s"] / runs["plain"]["messages_per_s"], 3)
+    return runs
+
+
 def _wait_closed(output: Path, recorder: subprocess.Popen[str]) -> None:
     """Return once ``output`` ends with the MCAP magic (summary and footer written) or the recorder is gone."""
     deadline = time.monotonic() + STOP_TIMEOUT_S
@@ -242,7 +305,8 @@ def run(small: int, frames: int, seed: int = 0, repeat: int = 1) -> dict[str, An
     protobuf, json = depth_frames(frames, seed), depth_frames(frames, seed, JSON)
     with tempfile.TemporaryDirectory(prefix="eventlog-bench-") as tmp:
         results = {w.name: compare(w, Path(tmp), repeat) for w in (small_events(small, seed), protobuf, json)}
+        modes = record_modes(small_events(small, seed), Path(tmp), repeat)
     for workload in (protobuf, json):
         results[workload.name]["codec_ms_per_frame"] = codec_ms(workload, repeat)
-    return {"seed": seed, "repeat": repeat, "results": results,
+    return {"seed": seed, "repeat": repeat, "results": results, "record_modes": modes,
             "protobuf_vs_json": protobuf_vs_json(results["depth_frames"], results["depth_frames_json"])}

@@ -21,7 +21,8 @@ def bench_record(
     repeat: Annotated[int, typer.Option(help="Runs of each side; the fastest counts.")] = 3,
     seed: Annotated[int, typer.Option(help="Seed of the synthetic payloads.")] = 0,
 ) -> None:
-    """Recording throughput over zenoh loopback beside writing the same payloads with mcap.Writer."""
+    """Recording throughput over zenoh loopback beside writing the same payloads with mcap.Writer, and with
+    splitting and snapshot mode as ratios to plain recording."""
     from eventlog.bench import print_report
     from eventlog.bench.record import run
 
