@@ -119,61 +119,12 @@ def recorder_command(*args: str | Path) -> list[str]:
     return [str(Path(sys.executable).with_name("eventlog")), *map(str, args)]
 
 
-def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
-    """Publish the workload into an ``eventlog record`` process; time it until the file is closed.
-
-    ``seconds_until_taken`` is when it reported every sample written (before the last chunk and summary).
-    """
+def _time_recorder(workload: Workload, output: Path, extra: list[str], *, snapshot: bool = False,
+                   closed_at_magic: bool = True) -> dict[str, float]:
+    """Publish the workload into an ``eventlog record`` process (with ``extra`` options): seconds from the first
+    sample until every sample is taken, and until the file is closed (ends with the magic) or, without
+    ``closed_at_magic``, the recorder has exited; a ``snapshot`` is asked for once every sample is taken."""
     endpoint = free_endpoint()
-    recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint),
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    assert recorder.stderr is not None  # PIPE
-    try:
-        recorder.stderr.readline()  # "recording ... (Ctrl-C to stop)": listening and subscribed
-        session = open_session([], [endpoint])
-        try:
-            flow = FlowControl(session, window=0)
-            publisher = EventPublisher(session)
-            wait_until_connected(session)
-            start = time.perf_counter()
-            for seq, payload in enumerate(workload.payloads):
-                publisher.publish_bytes(workload.topic, payload, workload.schema, workload.encoding, seq)
-            flow.wait(len(workload.payloads), timeout_s=STOP_TIMEOUT_S)
-            taken = time.perf_counter()
-            recorder.send_signal(signal.SIGTERM)
-            _wait_closed(output, recorder)
-            closed = time.perf_counter()
-            recorder.wait(STOP_TIMEOUT_S)
-            publisher.close()
-            flow.close()
-        finally:
-            session.close()
-    finally:
-        if recorder.poll() is None:
-            recorder.kill()
-            recorder.wait()
-    if recorder.returncode != 0:
-        raise EventlogError(f"the recorder failed: {recorder.stderr.read().strip()}")
-    with LogReader(output) as reader:
-        recorded = reader.contents.statistics.message_count
-    return {**throughput(len(workload.payloads), workload.payload_bytes, closed - start),
-            "seconds_until_taken": round(taken - start, 4), "recorded_messages": recorded,
-            "file_bytes": output.stat().st_size}
-
-
-SPLIT_FILES = 4
-"""The split-mode run splits the workload into about this many files (by ``--max-bytes``, at least 8 KiB)."""
-SNAPSHOT_S = 3600.0
-
-
-def record_mode(workload: Workload, output: Path, mode: str) -> dict[str, Any]:
-    """Publish the workload into an ``eventlog record`` process in ``mode``: ``plain``, ``split`` by its size
-    into about ``SPLIT_FILES`` files, or ``snapshot`` (written on a query at the end). Timed from the first
-    sample until the recorder has exited with every file closed."""
-    endpoint = free_endpoint()
-    split = max(8 * 1024, workload.payload_bytes // SPLIT_FILES)
-    extra = {"plain": [], "split": ["--max-bytes", str(split), "--chunk-bytes", str(split // 4)],
-             "snapshot": ["--snapshot", str(SNAPSHOT_S)]}[mode]
     recorder = subprocess.Popen(recorder_command("record", "-o", output, "--listen", endpoint, *extra),
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     assert recorder.stderr is not None  # PIPE
@@ -188,13 +139,18 @@ def record_mode(workload: Workload, output: Path, mode: str) -> dict[str, Any]:
             for seq, payload in enumerate(workload.payloads):
                 publisher.publish_bytes(workload.topic, payload, workload.schema, workload.encoding, seq)
             flow.wait(len(workload.payloads), timeout_s=STOP_TIMEOUT_S)
-            if mode == "snapshot":
+            taken = time.perf_counter()
+            if snapshot:
                 replies = list(session.get("_eventlog/recorder/snapshot", timeout=STOP_TIMEOUT_S))
                 if not replies or replies[0].ok is None:
                     raise EventlogError("the recorder wrote no snapshot")
             recorder.send_signal(signal.SIGTERM)
-            recorder.wait(STOP_TIMEOUT_S)
+            if closed_at_magic:
+                _wait_closed(output, recorder)
+            else:
+                recorder.wait(STOP_TIMEOUT_S)
             closed = time.perf_counter()
+            recorder.wait(STOP_TIMEOUT_S)
             publisher.close()
             flow.close()
         finally:
@@ -205,12 +161,41 @@ def record_mode(workload: Workload, output: Path, mode: str) -> dict[str, Any]:
             recorder.wait()
     if recorder.returncode != 0:
         raise EventlogError(f"the recorder failed: {recorder.stderr.read().strip()}")
+    return {"taken": taken - start, "closed": closed - start}
+
+
+def record_over_zenoh(workload: Workload, output: Path) -> dict[str, Any]:
+    """Publish the workload into an ``eventlog record`` process; time it until the file is closed.
+
+    ``seconds_until_taken`` is when it reported every sample written (before the last chunk and summary).
+    """
+    seconds = _time_recorder(workload, output, [])
+    with LogReader(output) as reader:
+        recorded = reader.contents.statistics.message_count
+    return {**throughput(len(workload.payloads), workload.payload_bytes, seconds["closed"]),
+            "seconds_until_taken": round(seconds["taken"], 4), "recorded_messages": recorded,
+            "file_bytes": output.stat().st_size}
+
+
+SPLIT_FILES = 4
+"""The split-mode run splits the workload into about this many files (by ``--max-bytes``, at least 8 KiB)."""
+SNAPSHOT_S = 3600.0
+
+
+def record_mode(workload: Workload, output: Path, mode: str) -> dict[str, Any]:
+    """Publish the workload into an ``eventlog record`` process in ``mode``: ``plain``, ``split`` by its size
+    into about ``SPLIT_FILES`` files, or ``snapshot`` (written on a query at the end). Timed from the first
+    sample until the recorder has exited with every file closed."""
+    split = max(8 * 1024, workload.payload_bytes // SPLIT_FILES)
+    extra = {"plain": [], "split": ["--max-bytes", str(split), "--chunk-bytes", str(split // 4)],
+             "snapshot": ["--snapshot", str(SNAPSHOT_S)]}[mode]
+    seconds = _time_recorder(workload, output, extra, snapshot=mode == "snapshot", closed_at_magic=False)
     files = sorted(output.parent.glob(f"{output.stem}_*{output.suffix}")) if mode != "plain" else [output]
     recorded = 0
     for path in files:
         with LogReader(path) as reader:
             recorded += reader.contents.statistics.message_count
-    return {**throughput(len(workload.payloads), workload.payload_bytes, closed - start),
+    return {**throughput(len(workload.payloads), workload.payload_bytes, seconds["closed"]),
             "recorded_messages": recorded, "files": len(files)}
 
 

@@ -110,7 +110,7 @@ def record(
         if plan.snapshot_s is not None else str(plan.path(output, 0)) + (" ..." if plan.numbered else "")
     err.print(f"recording {', '.join(keyexprs)} into {where} (Ctrl-C to stop)")
     try:
-        with status_line(recorder, err, stop):
+        with status_line(recorder, err):
             stop.wait()
         recorder.stop()
     finally:

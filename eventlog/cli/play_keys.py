@@ -6,7 +6,6 @@ import os
 import select
 import sys
 import termios
-import threading
 import tty
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -14,9 +13,11 @@ from contextlib import contextmanager
 from rich.console import Console
 
 from eventlog.bus.player import Player
+from eventlog.cli.progress import live_line
 from eventlog.errors import EventlogError
 
 RATE_FACTOR = 2.0
+KEY_POLL_S = 0.1
 
 
 def press(player: Player, key: str) -> None:
@@ -43,25 +44,20 @@ def keyboard_controls(player: Player, console: Console) -> Iterator[None]:
         return
     fd = sys.stdin.fileno()
     saved = termios.tcgetattr(fd)
-    done = threading.Event()
 
-    def loop() -> None:
-        while not done.is_set():
-            if select.select([fd], [], [], 0.25)[0]:
-                press(player, os.read(fd, 1).decode(errors="replace"))
-            s = player.status()
-            state = "paused" if s["paused"] else f"x{s['rate']:g}"
-            console.file.write(f"\r{s['position_s']:9.3f} / {s['duration_s']:.3f} s  {s['sent']} sent  {state}  "
-                               "(space pause, s step, +/- rate)\x1b[K")
-            console.file.flush()
+    def read_keys() -> None:
+        while select.select([fd], [], [], 0)[0]:
+            press(player, os.read(fd, 1).decode(errors="replace"))
+
+    def render() -> str:
+        s = player.status()
+        state = "paused" if s["paused"] else f"x{s['rate']:g}"
+        return (f"{s['position_s']:9.3f} / {s['duration_s']:.3f} s  {s['sent']} sent  {state}  "
+                "(space pause, s step, +/- rate)")
 
     tty.setcbreak(fd)
-    thread = threading.Thread(target=loop, name="eventlog-keys", daemon=True)
-    thread.start()
     try:
-        yield
+        with live_line(console, render, KEY_POLL_S, read_keys):
+            yield
     finally:
-        done.set()
-        thread.join()
         termios.tcsetattr(fd, termios.TCSADRAIN, saved)
-        console.file.write("\r\x1b[K")

@@ -1,10 +1,12 @@
-"""A progress bar with events per second, on stderr, shown only to a person at a terminal."""
+"""Progress on stderr, shown only to a person at a terminal: a bar with events per second, or a live line."""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from eventlog.cli.console import err
@@ -27,3 +29,30 @@ def event_progress(total: int, label: str) -> Iterator[Callable[[int], None]]:
             bar.update(task, rate=speed or 0.0)
 
         yield advance
+
+
+@contextmanager
+def live_line(console: Console, render: Callable[[], str], every_s: float,
+              tick: Callable[[], None] | None = None) -> Iterator[None]:
+    """While the block runs, on a terminal, one line rewritten every ``every_s`` with ``render()`` (after
+    ``tick()``, when given), cleared at the end."""
+    if not console.is_terminal:
+        yield
+        return
+    done = threading.Event()
+
+    def loop() -> None:
+        while not done.wait(every_s):
+            if tick is not None:
+                tick()
+            console.file.write(f"\r{render()}\x1b[K")
+            console.file.flush()
+
+    thread = threading.Thread(target=loop, name="eventlog-live-line", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+        console.file.write("\r\x1b[K")

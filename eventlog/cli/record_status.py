@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import re
-import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 
 from rich.console import Console
 
 from eventlog.bus.recorder import Recorder
 from eventlog.cli.console import human_bytes
+from eventlog.cli.progress import live_line
 from eventlog.errors import EventlogError
 
 STATUS_PERIOD_S = 1.0
@@ -35,32 +35,19 @@ def topic_filter(regex: str | None, exclude: str | None) -> Callable[[str], bool
         (unwanted is None or unwanted.search(topic) is None)
 
 
-@contextmanager
-def status_line(recorder: Recorder, console: Console, stop: threading.Event) -> Iterator[None]:
-    """While the block runs, on a terminal, one line updated every second: messages, size, rate, drops by topic."""
-    if not console.is_terminal:
-        yield
-        return
-    done = threading.Event()
+def status_line(recorder: Recorder, console: Console) -> AbstractContextManager[None]:
+    """On a terminal, one line updated every second: messages, size, rate, drops by topic."""
+    last = [0, time.monotonic()]
 
-    def loop() -> None:
-        before, then = 0, time.monotonic()
-        while not (done.wait(STATUS_PERIOD_S) or stop.is_set()):
-            totals = recorder.totals()
-            messages = sum(s.messages for s in totals.values())
-            now = time.monotonic()
-            rate, before, then = (messages - before) / (now - then), messages, now
-            drops = ", ".join(f"{t} {s.dropped}" for t, s in totals.items() if s.dropped)
-            state = "paused  " if recorder.status()["paused"] else ""
-            console.file.write(f"\r{state}{messages} messages  {human_bytes(sum(s.bytes for s in totals.values()))}"
-                               f"  {rate:.0f}/s  dropped: {drops or 'none'}\x1b[K")
-            console.file.flush()
+    def render() -> str:
+        totals = recorder.totals()
+        messages = sum(s.messages for s in totals.values())
+        now = time.monotonic()
+        rate = (messages - last[0]) / max(now - last[1], 1e-9)
+        last[:] = [messages, now]
+        drops = ", ".join(f"{t} {s.dropped}" for t, s in totals.items() if s.dropped)
+        state = "paused  " if recorder.status()["paused"] else ""
+        return (f"{state}{messages} messages  {human_bytes(sum(s.bytes for s in totals.values()))}  {rate:.0f}/s  "
+                f"dropped: {drops or 'none'}")
 
-    thread = threading.Thread(target=loop, name="eventlog-status", daemon=True)
-    thread.start()
-    try:
-        yield
-    finally:
-        done.set()
-        thread.join()
-        console.file.write("\r\x1b[K")
+    return live_line(console, render, STATUS_PERIOD_S)
