@@ -11,7 +11,8 @@ from rerun.chunk import ChunkStore, RrdReader
 
 from eventlog.errors import EventlogError
 from eventlog.files.writer import LogWriter
-from eventlog.view import convert
+from eventlog.view import convert, kinect
+from eventlog.view.blueprint import eye, plot_name
 from eventlog.view.laser import inlier_mask
 from schemas import RawImage, topics
 from tests.view_logs import (
@@ -57,16 +58,16 @@ EXPECTED_ROWS = {
     "/world/leap/palm": TRIALS * LEAP_FRAMES,
     "/world/leap/trajectory/raw": TRIALS,
     "/world/leap/trajectory/filtered": TRIALS,
-    "/plots/leap/palm_filtered_mm": TRIALS * LEAP_FRAMES,
+    "/plots/leap_palm_mm/filtered": TRIALS * LEAP_FRAMES + TRIALS - 1,  # a clear between trials
     "/world/leap/taps": TRIALS,
-    "/plots/leap/palm_mm": TRIALS * LEAP_FRAMES,
-    "/plots/laser/range_m": TRIALS * SAMPLES,
+    "/plots/leap_palm_mm/raw": TRIALS * LEAP_FRAMES + TRIALS - 1,
+    "/plots/laser_range_m/range": TRIALS * SAMPLES + TRIALS - 1,
     "/world/laser/spot": TRIALS * (SAMPLES - SAMPLES // 10),
     "/world/laser/drag/inliers": TRIALS,
     "/world/laser/grasp/frame": TRIALS,
     "/world/laser/grasp/plane": TRIALS,
     "/world/laser/grasp/region": TRIALS,
-    "/plots/robots/mobile/joints/j1": TRIALS,
+    "/plots/mobile_joints/j1": TRIALS + TRIALS - 1,
     "/world/robots/teach_arm/target": TRIALS * LEAP_FRAMES,
     "/world/robots/teach_arm/target_path": TRIALS,
     "/world/truth/shirt": TRIALS,
@@ -224,3 +225,40 @@ def test_file_metadata_is_a_document(store: ChunkStore) -> None:
     entity = "/reports/files/session.mcap"
     doc = store.reader(index=None, contents=entity).to_arrow_table().column(f"{entity}:TextDocument:text")
     assert "- **scenario**: teach" in doc.to_pylist()[0][0] and "- **seed**: 7" in doc.to_pylist()[0][0]
+
+
+def test_no_line_joins_two_trials(store: ChunkStore) -> None:
+    """A series' first row of a trial follows a clear (an empty row 1 ns before it), the only empty row."""
+    series = table(store, "/plots/laser_range_m/range")
+    stamps = series.column("sim_time").cast(pa.int64()).to_pylist()
+    values = series.column("/plots/laser_range_m/range:Scalars:scalars").to_pylist()
+    gaps = [stamps[i] for i, v in enumerate(values) if v is None]
+    first_of_trial_1 = 11 * 10**9 + 700 * 10**6
+    assert gaps == [first_of_trial_1 - 1]
+
+
+def test_the_depth_colormap_spans_the_scene() -> None:
+    """A table at 1000 mm and a shirt 10-25 mm above it: the range follows them, not the empty pixels."""
+    depth = np.full((48, 64), 1000, dtype=np.uint16)
+    depth[10:30, 10:40] = np.linspace(975, 990, 30, dtype=np.uint16)
+    depth[0, :] = 0
+    low, high = kinect.depth_range(depth)
+    assert 975 <= low < 990 and high == 1000
+    assert kinect.depth_range(np.full((8, 8), 1000, dtype=np.uint16)) == (995.0, 1005.0)  # at least 10 mm
+    assert kinect.depth_range(np.zeros((8, 8), dtype=np.uint16)) == (0.0, kinect.MIN_RANGE_MM)
+
+
+def test_the_cloud_is_coloured_like_the_depth_image(store: ChunkStore) -> None:
+    colors = table(store, "/world/kinect/points").column("/world/kinect/points:Points3D:colors").to_pylist()
+    assert all(row for row in colors)  # one colour per point, from the depth colormap
+
+
+def test_plot_titles_carry_their_units() -> None:
+    assert plot_name("plots/leap_palm_mm") == "leap palm (mm)"
+    assert plot_name("plots/leap_grab_0-1") == "leap grab (0-1)"
+    assert plot_name("plots/teach_arm_joints") == "teach arm joints"
+
+
+def test_the_camera_frames_the_focus_points() -> None:
+    assert eye([]) is None
+    assert eye([(0.0, 0.0, 1.2), (0.4, 0.0, 0.2)]) is not None

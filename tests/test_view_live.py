@@ -73,7 +73,7 @@ def test_live_view_draws_the_file_views_entities(bus: tuple[zenoh.Session, zenoh
     on_bus = {e for e in entities(tmp_path / "file.rrd")
               if not e.startswith(("/log/other", "/reports/files", "/world/kinect/poses/other"))}
     assert on_bus <= entities(tmp_path / "live.rrd")
-    assert "/world/kinect/image/depth" in on_bus and "/plots/laser/range_m" in on_bus
+    assert "/world/kinect/image/depth" in on_bus and "/plots/laser_range_m/range" in on_bus
     assert stats.messages == sent_here[0] and stats.dropped == 0
     assert stats.drawn["eventlog.LaserSample"] == 2 * 60
 

@@ -67,8 +67,8 @@ def test_targets_in_the_robot_frame_hang_under_it(store: ChunkStore) -> None:
     assert frame[:, :2] == pytest.approx(np.array([b[:2] for b in BASES]), abs=1e-6)
     target = translations(store, f"{ROOT}/{ROBOT_FRAME}/target_{ROBOT}")
     assert target == pytest.approx(np.array([[0.4, 0.0, 0.1]] * len(BASES)))
-    gripper = store.reader(index="sim_time", contents=f"/plots/robots/{ROBOT}/gripper_closed").to_arrow_table()
-    assert gripper.column(f"/plots/robots/{ROBOT}/gripper_closed:Scalars:scalars").to_pylist() == [[1.0]]
+    gripper = store.reader(index="sim_time", contents=f"/plots/{ROBOT}_gripper_0-1/closed").to_arrow_table()
+    assert gripper.column(f"/plots/{ROBOT}_gripper_0-1/closed:Scalars:scalars").to_pylist() == [[1.0]]
 
 
 def test_the_teach_arm_is_drawn_link_by_link_from_its_joint_states(tmp_path: Path) -> None:
@@ -76,5 +76,5 @@ def test_the_teach_arm_is_drawn_link_by_link_from_its_joint_states(tmp_path: Pat
     stats = convert([root / "teach-1b.expected.mcap"], tmp_path / "arm.rrd", topics=["eventlog/robot/teach_arm/*"])
     links = {k for k in stats.rows if k.startswith("world/robots/teach_arm/links/")}
     assert {f"world/robots/teach_arm/links/panda_joint{i}" for i in range(1, 8)} <= links
-    joints = stats.rows["plots/robots/teach_arm/joints/panda_joint1"]
+    joints = stats.rows["plots/teach_arm_joints/panda_joint1"]
     assert joints == stats.rows["world/robots/teach_arm/links/panda_joint1"] > 0

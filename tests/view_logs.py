@@ -79,7 +79,7 @@ def drag(trial: int, stamp_ns: int) -> tuple[DragPoints, LaserGrasp]:
     return group, grasp
 
 
-def write_session(path: Path, *, cut: bool = False) -> Path:
+def write_session(path: Path, *, cut: bool = False, first_trial_ns: int = SECOND) -> Path:
     """A two-trial log with every drawn schema, an unknown JSON channel and a protobuf channel."""
     w = LogWriter(path)
     w.metadata("session", session_metadata("teach", 7))
@@ -97,7 +97,7 @@ def write_session(path: Path, *, cut: bool = False) -> Path:
     foreign = w.channel(FOREIGN_TOPIC, "acme.Blob", schema_encoding="protobuf", schema_data=b"\x0a\x00",
                         message_encoding="protobuf")
     for trial in range(TRIALS):
-        t0 = (1 + 10 * trial) * SECOND
+        t0 = first_trial_ns + 10 * trial * SECOND
         w.write(topics.TRIAL, TrialStart(header=header(trial, t0), trial=trial, scenario="teach", buttons=2))
         w.write(topics.TRUTH_SHIRT, ShirtTruth(
             header=header(trial, t0), trial=trial, pose=Pose(Vector3(0.0, 0.0, 0.0)), scale=1.0, buttons=2,

@@ -31,6 +31,11 @@ def point_columns(rows: list[np.ndarray]) -> rr.ComponentColumnList:
     return rr.Points3D.columns(positions=np.concatenate(rows)).partition([len(r) for r in rows])
 
 
+def strip_columns(rows: list[np.ndarray]) -> rr.ComponentColumnList:
+    """Rows of one 3D line strip each, (k, 3)."""
+    return rr.LineStrips3D.columns(strips=rows)
+
+
 def transform_columns(rows: list[np.ndarray]) -> rr.ComponentColumnList:
     """Rows of rigid transforms child -> parent: translation then quaternion (x, y, z, w)."""
     poses = np.stack(rows)

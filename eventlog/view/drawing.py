@@ -58,7 +58,7 @@ class Drawer:
         self.rec = rec
         self.scene = Scene(rec)
         self.stats = DrawStats()
-        self._layout: tuple[str, ...] = ()
+        self._layout: tuple[object, ...] = ()
 
     def show(self, message: LogMessage) -> None:
         """Decode one message (unless ``message.event`` holds it) and show it with its schema's handler, or as
@@ -105,11 +105,11 @@ class Drawer:
         return rows
 
     def _send_layout(self) -> None:
-        entities = self.scene.entities()
-        key = layout_key(entities)
+        entities, focus = self.scene.entities(), list(self.scene.focus.values())
+        key = layout_key(entities, focus)
         if key != self._layout:
             self._layout = key
-            self.rec.send_blueprint(blueprint(entities), make_active=True, make_default=True)
+            self.rec.send_blueprint(blueprint(entities, focus), make_active=True, make_default=True)
 
 
 def _trial(scene: Scene, event: object) -> int | None:

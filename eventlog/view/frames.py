@@ -14,6 +14,8 @@ LEAP = f"{WORLD}/leap"
 LASER = f"{WORLD}/laser"
 POSE_ENTITIES = {topics.KINECT_POSE: KINECT, topics.LEAP_POSE: LEAP, topics.LASER_POSE: LASER}
 """The entity each sensor pose topic places."""
+PAN_TILT_HALF_SIZE_M = (0.04, 0.04, 0.03)
+PAN_TILT_COLOR = (120, 120, 140)
 AXIS_LENGTH = 0.1
 """Length of the drawn frame axes, m."""
 
@@ -51,6 +53,13 @@ def frame_transform(scene: Scene, message: LogMessage, event: FrameTransform) ->
                                                              event.child_frame_id or "unnamed")
     frames.entities[event.child_frame_id] = entity
     frames.poses[message.topic] = event
+    if message.topic in POSE_ENTITIES:
+        t = event.translation
+        scene.look_at(message.topic, (t.x, t.y, t.z))
+    if message.topic == topics.LASER_POSE:
+        scene.log(f"{LASER}/pan_tilt_unit", rr.Boxes3D(half_sizes=[PAN_TILT_HALF_SIZE_M], colors=[PAN_TILT_COLOR],
+                                                       fill_mode="solid", labels=["pan-tilt unit"],
+                                                       show_labels=False), static=True)
     scene.log(entity, transform(event.translation, event.rotation), rr.TransformAxes3D(AXIS_LENGTH))
 
 

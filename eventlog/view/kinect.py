@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Literal
 
 import numpy as np
 import rerun as rr
+from matplotlib import colormaps
 
 from consumers.teach.camera import Intrinsics
 from eventlog.files.reader import LogMessage
@@ -21,7 +23,12 @@ CLOUD_STRIDE = 4
 """Every 4th pixel in each direction goes into the point cloud (19 200 of a 640x480 frame)."""
 MM_PER_M = 1000.0
 COLLAR_COLOR = (255, 200, 0)
-CLOUD_COLOR = (150, 170, 190)
+RANGE_PERCENTILES = (1.0, 99.0)
+"""The depth colormap spans these percentiles of a frame's valid depths, so a shirt a few cm above the table
+stands out from it."""
+MIN_RANGE_MM = 10.0
+RANGE_STRIDE = 4
+"""Every 4th pixel in each direction is enough to place the percentiles."""
 
 
 class KinectState:
@@ -52,6 +59,30 @@ def depth_mm(image: RawImage) -> np.ndarray:
     return rows.reshape(image.height, image.step // 2)[:, :image.width]
 
 
+def depth_range(depth: np.ndarray) -> tuple[float, float]:
+    """The depths (mm) the colormap spans: robust percentiles of the valid pixels, at least MIN_RANGE_MM apart."""
+    sample = depth[::RANGE_STRIDE, ::RANGE_STRIDE]
+    valid = sample[sample > 0]
+    if valid.size == 0:
+        return 0.0, MIN_RANGE_MM
+    low, high = (float(v) for v in np.percentile(valid, RANGE_PERCENTILES))
+    if high - low < MIN_RANGE_MM:
+        middle = (low + high) / 2
+        low, high = middle - MIN_RANGE_MM / 2, middle + MIN_RANGE_MM / 2
+    return low, high
+
+
+@cache
+def _turbo() -> np.ndarray:
+    return (colormaps["turbo"](np.linspace(0.0, 1.0, 256))[:, :3] * 255).astype(np.uint8)
+
+
+def turbo(shade: np.ndarray) -> np.ndarray:
+    """RGB colours of values in [0, 1] on the depth image's colormap (near blue, far red), so the cloud reads
+    like the image."""
+    return _turbo()[(np.asarray(shade) * 255).astype(np.uint8)]
+
+
 @shows(CameraCalibration.__schema__)
 def calibration(scene: Scene, message: LogMessage, event: CameraCalibration) -> None:
     """The pinhole of the depth image."""
@@ -69,15 +100,17 @@ def raw_image(scene: Scene, message: LogMessage, event: RawImage) -> None:
         return
     depth = depth_mm(event)
     kinect = message.topic == topics.KINECT_DEPTH
+    low, high = depth_range(depth)
     scene.log(DEPTH if kinect else entity_path("images", message.topic),
-              rr.DepthImage(depth, meter=MM_PER_M, colormap=rr.components.Colormap.Turbo))
+              rr.DepthImage(depth, meter=MM_PER_M, colormap=rr.components.Colormap.Turbo, depth_range=[low, high]))
     rays = scene.state(KinectState).rays(depth.shape) if kinect else None
     if rays is not None:
-        z = depth[::CLOUD_STRIDE, ::CLOUD_STRIDE].astype(np.float32) * np.float32(1.0 / MM_PER_M)
-        valid = z > 0
-        zv = z[valid]
+        mm = depth[::CLOUD_STRIDE, ::CLOUD_STRIDE]
+        valid = mm > 0
+        zv = mm[valid].astype(np.float32) * np.float32(1.0 / MM_PER_M)
+        shade = np.clip((mm[valid] - low) / (high - low), 0.0, 1.0)
         scene.log(POINTS, rr.Points3D(np.stack([rays[0][valid] * zv, rays[1][valid] * zv, zv], axis=-1),
-                                      colors=CLOUD_COLOR, radii=0.002))
+                                      colors=turbo(shade), radii=0.002))
 
 
 _ENCODINGS: dict[str, tuple[int, type, Literal["L", "RGB", "BGR", "RGBA", "BGRA"]]] = {
@@ -106,4 +139,4 @@ def collar_box(scene: Scene, message: LogMessage, event: CollarBox) -> None:
     """The detector's collar box over the depth image."""
     scene.log(COLLAR_BOX, rr.Boxes2D(array=[event.u0, event.v0, event.u1 - event.u0, event.v1 - event.v0],
                                      array_format=rr.Box2DFormat.XYWH, colors=COLLAR_COLOR,
-                                     labels=[f"collar {event.confidence:.2f}"]))
+                                     labels=[f"collar {event.confidence:.2f}"], show_labels=False))

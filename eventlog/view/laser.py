@@ -15,10 +15,12 @@ from schemas.conventions.laser import point_from_sample
 from schemas.conventions.rotations import quaternion
 
 SPOT = f"{LASER}/spot"
+RAY = f"{LASER}/ray"
+RAY_COLOR = (255, 40, 40)
 DRAG = f"{LASER}/drag"
 GRASP = f"{LASER}/grasp"
-RANGE_SERIES = f"{PLOTS}/laser/range_m"
-BUTTON_SERIES = f"{PLOTS}/laser/button_pressed"
+RANGE_SERIES = f"{PLOTS}/laser_range_m/range"
+BUTTON_SERIES = f"{PLOTS}/laser_button_0-1/pressed"
 RESULT_LOG = f"{LOG}/laser/result"
 MATCH_M = 1e-6
 """A drag spot is an inlier when its projection on the plane is a region vertex (to float precision)."""
@@ -36,6 +38,8 @@ class LaserState:
 
     def __init__(self) -> None:
         self.drags: dict[tuple[int, str], np.ndarray] = {}
+        self.pressed = False
+        """Whether the button is held: the ray is drawn while dragging."""
 
 
 def _array(vectors: list[Vector3]) -> np.ndarray:
@@ -47,13 +51,21 @@ def laser_sample(scene: Scene, message: LogMessage, event: LaserSample) -> None:
     """A range reading: the spot in the pan-tilt frame (none on a lost return) and the range series."""
     scene.scalars(RANGE_SERIES, [event.range_m])
     if event.range_m > 0:
-        scene.points(SPOT, point_from_sample(event.pan_rad, event.tilt_rad, event.range_m).reshape(1, 3))
+        spot = point_from_sample(event.pan_rad, event.tilt_rad, event.range_m).reshape(1, 3)
+        scene.points(SPOT, spot)
+        if scene.state(LaserState).pressed:
+            scene.strips(RAY, np.vstack([np.zeros((1, 3)), spot]))
 
 
 @shows(LaserButton.__schema__)
 def laser_button(scene: Scene, message: LogMessage, event: LaserButton) -> None:
     """The pointer's button: a drag starts or ends."""
     scene.scalars(BUTTON_SERIES, [1.0 if event.pressed else 0.0])
+    scene.state(LaserState).pressed = event.pressed
+    if event.pressed:
+        scene.log(RAY, rr.LineStrips3D.from_fields(colors=[RAY_COLOR], radii=[0.0015]), static=True)
+    else:
+        scene.log(RAY, rr.Clear(recursive=False))
     scene.log(entity_path(LOG, "laser", "button"),
               rr.TextLog(f"{'pressed' if event.pressed else 'released'} ({event.mode} drag)"))
 

@@ -21,9 +21,11 @@ PALM = f"{LEAP}/palm"
 RAW_TRAJECTORY = f"{LEAP}/trajectory/raw"
 FILTERED_TRAJECTORY = f"{LEAP}/trajectory/filtered"
 TAPS = f"{LEAP}/taps"
-PALM_SERIES = f"{PLOTS}/leap/palm_mm"
-FILTERED_SERIES = f"{PLOTS}/leap/palm_filtered_mm"
-GRAB_SERIES = f"{PLOTS}/leap/grab_strength"
+PALM_SERIES = f"{PLOTS}/leap_palm_mm/raw"
+FILTERED_SERIES = f"{PLOTS}/leap_palm_mm/filtered"
+GRAB_SERIES = f"{PLOTS}/leap_grab_0-1/grab_strength"
+TAP_SERIES = f"{PLOTS}/leap_grab_0-1/taps"
+"""Positions in one plot (mm); grab strength and taps (0-1) in another."""
 M_PER_MM = 1e-3
 """The Leap reports millimetres; the scene is in metres."""
 RAW_COLOR = (230, 120, 60)
@@ -62,9 +64,11 @@ def leap_frame(scene: Scene, message: LogMessage, event: LeapFrame) -> None:
     """One hand frame: the palm point, the trajectory, the palm position and grab strength series."""
     state = scene.state(LeapState)
     if not state.named:
-        scene.log(PALM_SERIES, rr.SeriesLines(names=["x", "y", "z"]), static=True)
-        scene.log(FILTERED_SERIES, rr.SeriesLines(names=["x filtered", "y filtered", "z filtered"]), static=True)
-        scene.log(GRAB_SERIES, rr.SeriesLines(names=["grab strength"]), static=True)
+        scene.log(PALM_SERIES, rr.SeriesLines(names=["x mm", "y mm", "z mm"]), static=True)
+        scene.log(FILTERED_SERIES, rr.SeriesLines(names=["x filtered mm", "y filtered mm", "z filtered mm"]),
+                  static=True)
+        scene.log(GRAB_SERIES, rr.SeriesLines(names=["grab strength (0-1)"]), static=True)
+        scene.log(TAP_SERIES, rr.SeriesPoints(names=["tap"], colors=[TAP_COLOR], marker_sizes=[6.0]), static=True)
         state.named = True
     p = event.palm_position
     metres = (p.x * M_PER_MM, p.y * M_PER_MM, p.z * M_PER_MM)
@@ -80,7 +84,8 @@ def leap_frame(scene: Scene, message: LogMessage, event: LeapFrame) -> None:
 
 @shows(LeapGesture.__schema__)
 def leap_gesture(scene: Scene, message: LogMessage, event: LeapGesture) -> None:
-    """A tap: a marker where the finger tapped."""
+    """A tap: a marker where the finger tapped, and a point on the grab strength plot."""
+    scene.scalars(TAP_SERIES, [1.0])
     p = event.position
     scene.log(TAPS, rr.Points3D([[p.x * M_PER_MM, p.y * M_PER_MM, p.z * M_PER_MM]], colors=TAP_COLOR, radii=0.008,
-                                labels=[f"{event.kind.replace('_', ' ')} (finger {event.finger})"]))
+                                labels=[f"{event.kind.replace('_', ' ')} (finger {event.finger})"], show_labels=False))

@@ -59,7 +59,7 @@ def link_entity(robot: str, link: str) -> str:
 
 
 def joint_series(robot: str, joint: str) -> str:
-    return entity_path(PLOTS, "robots", robot, "joints", joint)
+    return entity_path(PLOTS, f"{robot}_joints", joint)
 
 
 @shows(JointState.__schema__)
@@ -97,7 +97,7 @@ def robot_command(scene: Scene, message: LogMessage, event: RobotCommand) -> Non
             detail += f" target ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) in {event.header.frame_id or 'world'}"
         scene.log(entity_path(LOG, "robots", event.robot), rr.TextLog(f"trial {event.trial}: {event.kind}{detail}"))
     if event.kind in GRIPPER_KINDS:
-        scene.scalars(entity_path(PLOTS, "robots", event.robot, "gripper_closed"), [GRIPPER_KINDS[event.kind]])
+        scene.scalars(entity_path(PLOTS, f"{event.robot}_gripper_0-1", "closed"), [GRIPPER_KINDS[event.kind]])
     if event.target is None:
         return
     parent = scene.state(Frames).entity(event.header.frame_id)

@@ -19,10 +19,20 @@ from typing import Any, TypeVar
 import numpy as np
 import rerun as rr
 
-from eventlog.view.columns import SIM_TIME, TRIAL, Columns, point_columns, scalar_columns, transform_columns
+from eventlog.view.columns import (
+    SIM_TIME,
+    TRIAL,
+    Columns,
+    point_columns,
+    scalar_columns,
+    strip_columns,
+    transform_columns,
+)
 
 WORLD = "world"
 IMAGE = "world/kinect/image"
+LEGEND = f"{IMAGE}/legend"
+"""The grasp sources' colours, drawn in the image view only."""
 TRUTH = "world/truth"
 PLOTS = "plots"
 LOG = "log"
@@ -49,6 +59,10 @@ class Scene:
         self.rows_sent: Counter[str] = Counter()
         """Batched rows sent per entity so far."""
         self._states: dict[type, Any] = {}
+        self.focus: dict[str, tuple[float, float, float]] = {}
+        """Points the 3D camera frames, by what they are (sensors, the first truth): the first of each counts."""
+        self._series_trial: dict[str, int | None] = {}
+        """The trial of each time series' latest row."""
         self._clock_moved = True
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
@@ -77,7 +91,14 @@ class Scene:
             self.logged[entity] += 1
 
     def scalars(self, entity: str, values: list[float]) -> None:
-        """A time-series row at the current time, sent in a batch at the end."""
+        """A time-series row at the current time, sent in a batch at the end. The first row of a new trial
+        follows a clear (1 ns before it), so no line joins one trial's end to the next one's start."""
+        if entity in self._series_trial and self._series_trial[entity] != self.trial:
+            now, trial = self.stamp_ns, self.trial
+            self.at(now - 1, trial)
+            self.log(entity, rr.Clear(recursive=False))
+            self.at(now, trial)
+        self._series_trial[entity] = self.trial
         self.columns.add(entity, scalar_columns, self.stamp_ns, self.trial, np.asarray(values, dtype=np.float64))
 
     def points(self, entity: str, positions: np.ndarray) -> None:
@@ -89,6 +110,15 @@ class Scene:
         """An entity's transform child -> parent at the current time, sent in a batch at the end."""
         self.columns.add(entity, transform_columns, self.stamp_ns, self.trial,
                          np.asarray([*translation, *quaternion_xyzw], dtype=np.float64))
+
+    def look_at(self, what: str, position: tuple[float, float, float]) -> None:
+        """A point the 3D camera should frame (only the first position of each ``what`` is kept)."""
+        self.focus.setdefault(what, position)
+
+    def strips(self, entity: str, points: np.ndarray) -> None:
+        """A line strip, shape (k, 3), at the current time, sent in a batch at the end."""
+        self.columns.add(entity, strip_columns, self.stamp_ns, self.trial,
+                         np.asarray(points, dtype=np.float32).reshape(-1, 3))
 
     def state(self, kind: type[T]) -> T:
         """The one state object of a family of handlers, made on first use."""

@@ -13,7 +13,7 @@ from eventlog.files.reader import LogMessage
 from eventlog.view.frames import KINECT, Frames
 from eventlog.view.kinect import KinectState
 from eventlog.view.registry import shows
-from eventlog.view.scene import IMAGE, LOG, REPORTS, WORLD, Scene, entity_path
+from eventlog.view.scene import IMAGE, LEGEND, LOG, REPORTS, WORLD, Scene, entity_path
 from eventlog.view.text import topic_log
 from schemas import GraspPoint, topics
 from schemas.teach import GraspFeatures, LapelScores, TeachEvaluation, TeachSkip, VarModel
@@ -68,12 +68,39 @@ def grasp_features(scene: Scene, message: LogMessage, event: GraspFeatures) -> N
         scene.log(MAXIMA_2D, rr.Clear(recursive=False))
         return
     labels = [f"{i + 1}: {m.score:.2f}" for i, m in enumerate(event.maxima)]
-    scene.log(MAXIMA_2D, rr.Points2D([[m.u, m.v] for m in event.maxima], colors=MAXIMA_COLOR, radii=4.0,
-                                     labels=labels))
+    scene.log(MAXIMA_2D, rr.Points2D([[m.u, m.v] for m in event.maxima], colors=MAXIMA_COLOR, radii=3.0,
+                                     labels=labels, show_labels=False))
     k = scene.state(KinectState).intrinsics
     if k is not None:
         points = [k.back_project(m.u, m.v, m.z) for m in event.maxima]
-        scene.log(MAXIMA_3D, rr.Points3D(points, colors=MAXIMA_COLOR, radii=0.006, labels=labels))
+        scene.log(MAXIMA_3D, rr.Points3D(points, colors=MAXIMA_COLOR, radii=0.004, labels=labels, show_labels=False))
+
+
+class LegendState:
+    """Whether the grasp sources' legend is drawn."""
+
+    drawn = False
+
+
+LEGEND_PLACE = (0.03, 0.05, 0.1)
+"""The legend's first row (x, y) and the step between rows, as fractions of the image width and height (so rows
+stay apart at the size the image panel is drawn)."""
+DEFAULT_IMAGE = (640, 480)
+
+
+def legend(scene: Scene) -> None:
+    """Once: a legend of the grasp sources' colours in the image's top-left corner (the markers' own labels show
+    on hover)."""
+    state = scene.state(LegendState)
+    if state.drawn:
+        return
+    state.drawn = True
+    k = scene.state(KinectState).intrinsics
+    width, height = (k.width, k.height) if k is not None else DEFAULT_IMAGE
+    x, y, step = LEGEND_PLACE[0] * width, LEGEND_PLACE[1] * height, LEGEND_PLACE[2] * height
+    scene.log(LEGEND, rr.Points2D([[x, y + i * step] for i in range(len(SOURCE_COLORS))],
+                                  colors=list(SOURCE_COLORS.values()), radii=0.008 * width, labels=list(SOURCE_COLORS),
+                                  show_labels=True, draw_order=10.0), static=True)
 
 
 def closing_axis(theta: float) -> np.ndarray:
@@ -84,10 +111,11 @@ def closing_axis(theta: float) -> np.ndarray:
 def draw_grasp(scene: Scene, entity_3d: str, entity_2d: str, color: tuple[int, int, int], u: float, v: float,
                position: np.ndarray, theta: float, label: str) -> None:
     """A grasp as an arrow along its closing axis in the scene, and a marker and axis in the image."""
+    legend(scene)
     tip = position + AXIS_M * closing_axis(theta)
     scene.log(entity_3d, rr.Arrows3D(origins=[position], vectors=[tip - position], colors=color, labels=[label],
-                                     radii=0.003))
-    scene.log(entity_2d, rr.Points2D([[u, v]], colors=color, radii=5.0, labels=[label]))
+                                     radii=0.003, show_labels=False))
+    scene.log(entity_2d, rr.Points2D([[u, v]], colors=color, radii=4.0, labels=[label], show_labels=False))
     k = scene.state(KinectState).intrinsics
     pose = scene.state(Frames).poses.get(topics.KINECT_POSE)
     if k is None or pose is None:

@@ -19,10 +19,12 @@ TRUTH_COLOR = SOURCE_COLORS["truth"]
 @shows(ShirtTruth.__schema__)
 def shirt_truth(scene: Scene, message: LogMessage, event: ShirtTruth) -> None:
     """The shirt's pose, its true collar box and its good grasp."""
+    p = event.pose.position
+    scene.look_at("truth", (p.x, p.y, p.z))
     scene.log(f"{TRUTH}/shirt", pose_transform(event.pose), rr.TransformAxes3D(AXIS_LENGTH))
     scene.log(f"{IMAGE_TRUTH}/collar_box", rr.Boxes2D(
         array=[event.collar_u0, event.collar_v0, event.collar_u1 - event.collar_u0, event.collar_v1 - event.collar_v0],
-        array_format=rr.Box2DFormat.XYWH, colors=TRUTH_COLOR, labels=["true collar"]))
+        array_format=rr.Box2DFormat.XYWH, colors=TRUTH_COLOR, labels=["true collar"], show_labels=False))
     p = event.grasp_position
     draw_grasp(scene, f"{TRUTH}/grasp", f"{IMAGE_TRUTH}/grasp", TRUTH_COLOR, event.grasp_u, event.grasp_v,
                np.array([p.x, p.y, p.z]), event.grasp_theta, f"true grasp {np.degrees(event.grasp_theta):.0f}°")
@@ -32,8 +34,10 @@ def shirt_truth(scene: Scene, message: LogMessage, event: ShirtTruth) -> None:
 def object_truth(scene: Scene, message: LogMessage, event: ObjectTruth) -> None:
     """The laser trial's target object (one per trial, so each replaces the last): its frame (bottom centre,
     z up) and bounding box."""
-    s = event.size
+    s, p = event.size, event.pose.position
+    scene.look_at("truth", (p.x, p.y, p.z))
     entity = f"{TRUTH}/object"
     scene.log(entity, pose_transform(event.pose), rr.TransformAxes3D(AXIS_LENGTH / 2))
     scene.log(f"{entity}/box", rr.Boxes3D(centers=[[0.0, 0.0, s.z / 2]], half_sizes=[[s.x / 2, s.y / 2, s.z / 2]],
-                                          colors=TRUTH_COLOR, labels=[f"{event.object_id}: {event.name}"]))
+                                          colors=TRUTH_COLOR, labels=[f"{event.object_id}: {event.name}"],
+                                          show_labels=False))
