@@ -20,7 +20,7 @@ from schemas.conventions.rotations import yaw_matrix
 from schemas.conventions.transforms import frame_transform, pose, vector3
 
 from . import laser
-from .laser_user import IDEAL, DragUser, choose_mode, plan_drag, sample_drag_user
+from .laser_user import IDEAL, DragUser, choose_strategy, plan_drag, sample_drag_user
 from .scenes.laser_layout import PTU_POSITION, TABLE_CENTRE, TABLE_SIZE, place_object, ptu_yaw
 from .scenes.objects import OBJECTS, build_floor, build_scene, object_spec, resting_position
 from .sync import RobotSync
@@ -72,7 +72,7 @@ def _trial(
 ) -> Generator[Output, None, float]:
     """One user's drag over one object; returns the time of its last reading, s."""
     spec = object_spec(object_id)
-    mode = choose_mode(seeded_rng(seed, _MODE, trial, user_index), user, spec)
+    mode, path = choose_strategy(seeded_rng(seed, _MODE, trial, user_index), user, spec)
     t0 = ns(start)
     yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="laser",
                                    object_id=object_id, drag_mode=mode)
@@ -84,7 +84,7 @@ def _trial(
     if robot is not None:
         robot.ready(t0)
     plan = plan_drag(seeded_rng(seed, _DRAG, trial, user_index), user, spec, position, yaw, origin, rotation,
-                     start + 0.2)
+                     start + 0.2, path)
     sensor = seeded_rng(seed, _SENSOR, trial)
     pan, tilt, reported_pan, reported_tilt = laser.actuate(sensor, plan.pan, plan.tilt)
     readings = laser.read(client, origin, rotation, pan, tilt, sensor)

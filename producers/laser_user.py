@@ -27,6 +27,7 @@ from schemas.conventions.laser import pan_tilt_towards
 from .hand import min_jerk, tremor
 from .laser import RATE_HZ, sample_times
 from .scenes.objects import ObjectSpec, object_to_world
+from .scenes.primitives import Vec3
 
 DRAG_SPEED = 0.04
 """Spot speed along the path, m/s, of the ideal user."""
@@ -57,6 +58,8 @@ class DragUser:
     """Chance that they drag an object in the mode they practised on it."""
     path_scale: float = 1.0
     """How large they draw a drag path about its middle (1 = as planned)."""
+    daring: float = 0.0
+    """Chance that they try an object's harder strategy (``ObjectSpec.alternatives``) when it has one."""
 
 
 IDEAL = DragUser(ideal=True)
@@ -68,14 +71,18 @@ def sample_drag_user(rng: np.random.Generator) -> DragUser:
     return DragUser(ideal=False, speed=float(rng.uniform(0.8, 1.25) / care),
                     drift_rad=float(rng.uniform(0.0012, 0.002) / care), tremor_rad=float(rng.uniform(0.00015, 0.0003)),
                     preferred="right" if rng.random() < 0.5 else "left", habit=float(rng.uniform(0.5, 0.95)),
-                    path_scale=float(rng.uniform(0.85, 1.15)))
+                    path_scale=float(rng.uniform(0.85, 1.15)), daring=float(rng.uniform(0.0, 0.6)))
 
 
-def choose_mode(rng: np.random.Generator, user: DragUser, spec: ObjectSpec) -> Mode:
-    """The drag mode ``user`` picks for the object: the practised one, or by habit their preferred one."""
+def choose_strategy(rng: np.random.Generator, user: DragUser, spec: ObjectSpec) -> tuple[Mode, tuple[Vec3, ...]]:
+    """The drag mode and path ``user`` picks for the object: by daring a harder strategy when it has one,
+    else its planned path in the practised mode or, by habit, their preferred one."""
+    if not user.ideal and spec.alternatives and rng.random() < user.daring:
+        bold = spec.alternatives[int(rng.integers(len(spec.alternatives)))]
+        return bold.mode, bold.path
     if user.ideal or rng.random() < user.habit:
-        return spec.drag_mode
-    return user.preferred
+        return spec.drag_mode, spec.drag_path
+    return user.preferred, spec.drag_path
 
 
 @dataclass(frozen=True)
@@ -99,10 +106,11 @@ def _along(points: np.ndarray, progress: np.ndarray) -> np.ndarray:
 
 def plan_drag(
     rng: np.random.Generator, user: DragUser, spec: ObjectSpec, position: np.ndarray, yaw: float,
-    ptu_origin: np.ndarray, ptu_rotation: np.ndarray, start: float,
+    ptu_origin: np.ndarray, ptu_rotation: np.ndarray, start: float, path: tuple[Vec3, ...] | None = None,
 ) -> DragPlan:
-    """The beam over a trial: approach S, settle, press, drag S..E, settle, release, settle."""
-    planned = np.asarray(spec.drag_path, dtype=float)
+    """The beam over a trial: approach S, settle, press, drag S..E (``path``, by default the object's
+    planned one), settle, release, settle."""
+    planned = np.asarray(spec.drag_path if path is None else path, dtype=float)
     middle = planned.mean(axis=0)
     path = object_to_world(tuple(map(tuple, middle + user.path_scale * (planned - middle))), position, yaw)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))

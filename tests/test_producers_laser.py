@@ -11,7 +11,7 @@ import pybullet as pb
 import pytest
 
 from producers import laser
-from producers.laser_user import IDEAL, choose_mode, plan_drag, sample_drag_user
+from producers.laser_user import IDEAL, choose_strategy, plan_drag, sample_drag_user
 from producers.scenes.objects import build_floor, build_scene, object_spec, object_to_world, resting_position
 from producers.scenes.primitives import box, build_compound
 from schemas.conventions.laser import pan_tilt_towards, point_from_sample, ray_direction
@@ -151,11 +151,20 @@ def test_users_pick_a_mode_per_object_by_habit_and_draw_their_own_path_size() ->
     users = [sample_drag_user(np.random.default_rng(k)) for k in range(40)]
     assert {u.preferred for u in users} == {"right", "left"}
     assert all(0.5 <= u.habit <= 0.95 and 0.85 <= u.path_scale <= 1.15 for u in users)
-    assert all(choose_mode(np.random.default_rng(k), IDEAL, spec) == spec.drag_mode for k in range(20))
+    assert all(choose_strategy(np.random.default_rng(k), IDEAL, spec) == (spec.drag_mode, spec.drag_path)
+               for k in range(20))
     contrary = next(u for u in users if u.preferred != spec.drag_mode)
-    picks = [choose_mode(np.random.default_rng(k), contrary, spec) for k in range(400)]
-    share = picks.count(spec.drag_mode) / len(picks)
+    picks = [choose_strategy(np.random.default_rng(k), contrary, spec) for k in range(400)]
+    assert all(path == spec.drag_path for _, path in picks)  # C has no harder strategy
+    share = [mode for mode, _ in picks].count(spec.drag_mode) / len(picks)
     assert abs(share - contrary.habit) < 4 * math.sqrt(contrary.habit * (1 - contrary.habit) / len(picks))
+    # A daring user tries the cup's narrow handle; the ideal user never does.
+    cup = object_spec("A")
+    (handle,) = cup.alternatives
+    bold = dataclasses.replace(contrary, daring=0.5)
+    tries = sum(choose_strategy(np.random.default_rng(k), bold, cup)[1] == handle.path for k in range(400))
+    assert abs(tries / 400 - 0.5) < 4 * math.sqrt(0.25 / 400)
+    assert all(choose_strategy(np.random.default_rng(k), IDEAL, cup)[1] == cup.drag_path for k in range(20))
     origin = np.array([-0.4, 0.0, 1.0])
     position = np.array(resting_position("C", 0.5, 0.0))
     extents = []
@@ -177,3 +186,29 @@ def test_the_ideal_plan_is_smooth_and_a_users_wanders() -> None:
         return float(np.abs(np.diff(np.stack([plan.pan, plan.tilt]), n=2, axis=1)).mean())
 
     assert roughness(IDEAL) < 0.2 * roughness(sample_drag_user(np.random.default_rng(3)))
+
+
+def test_even_an_ideal_drag_down_the_cup_handle_often_misses_it() -> None:
+    # The paper's reason for A's failures: a part about 1 cm wide, hard to keep the spot on (Sec. 4.3.2).
+    spec = object_spec("A")
+    (handle,) = spec.alternatives
+    c = pb.connect(pb.DIRECT)
+    try:
+        build_floor(c)
+        yaw = math.pi + spec.view_yaw
+        build_scene(c, "A", 0.5, 0.0, yaw, (0.7, 0.0), (0.6, 0.8))
+        position = np.array(resting_position("A", 0.5, 0.0))
+        origin = np.array([-0.4, 0.0, 1.0])
+        on_path = []
+        for path in (spec.drag_path, handle.path):
+            plan = plan_drag(np.random.default_rng(4), IDEAL, spec, position, yaw, origin, LEVEL, 0.0, path)
+            readings = laser.read(c, origin, LEVEL, plan.pan, plan.tilt, np.random.default_rng(5))
+            drag = slice(plan.press_index, plan.release_index + 1)
+            ok = readings.range_m[drag] > 0
+            points = origin + point_from_sample(plan.pan[drag][ok], plan.tilt[drag][ok], readings.range_m[drag][ok])
+            world = object_to_world(path, position, yaw)
+            dense = np.concatenate([np.linspace(a, b, 50) for a, b in zip(world[:-1], world[1:])])
+            on_path.append(np.mean(np.linalg.norm(points[:, None] - dense[None], axis=2).min(axis=1) < 0.006))
+        assert on_path[0] > 0.95 and on_path[1] < 0.8
+    finally:
+        pb.disconnect(c)

@@ -39,6 +39,18 @@ TABLE_SIZE = (1.2, 0.9)
 TABLE_THICKNESS = 0.03
 
 WOOD: RGBA = (0.62, 0.45, 0.28, 1.0)
+HANDLE_ANGLE = 1.2
+"""The cup handle's direction from the cup's axis in its frame: to the user's right, in the laser's view."""
+
+
+@dataclass(frozen=True)
+class DragStrategy:
+    """Another way to drag an object than its planned one: a harder grasp part some users try."""
+
+    mode: Literal["right", "left"]
+    face: str
+    path: tuple[Vec3, ...]
+    """Object-frame points S to E, as ``ObjectSpec.drag_path``."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +76,8 @@ class ObjectSpec:
     view_yaw: float = 0.0
     support: Part | None = None
     friction: float = 0.8
+    alternatives: tuple[DragStrategy, ...] = ()
+    """Harder strategies a daring user may try instead (A: its narrow handle, Sec. 4.3.2)."""
 
     @property
     def support_height(self) -> float:
@@ -89,18 +103,22 @@ def _rotated_z(parts: Sequence[Part], angle: float) -> tuple[Part, ...]:
 def _spec(
     object_id: str, name: str, mass: float, mode: Literal["right", "left"], face: str,
     parts: Sequence[Part], path: Sequence[Vec3], *, support: Part | None = None,
-    view_yaw: float = 0.0, friction: float = 0.8,
+    view_yaw: float = 0.0, friction: float = 0.8, alternatives: Sequence[DragStrategy] = (),
 ) -> ObjectSpec:
     """A spec from parts drawn in a design frame, re-centred so ``O`` is the bounding-box bottom centre."""
     lo, hi = bounds(parts)
     origin = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
     size = vec3(hi - lo)
-    moved_path = tuple(vec3(np.asarray(q) - origin) for q in path)
+    def moved(points: Sequence[Vec3]) -> tuple[Vec3, ...]:
+        return tuple(vec3(np.asarray(q) - origin) for q in points)
+
+    moved_path = moved(path)
     moved_support = None if support is None else shifted([support], -origin)[0]
     return ObjectSpec(
         object_id=object_id, name=name, size=size, mass=mass, drag_mode=mode, drag_face=face,
         drag_path=moved_path, parts=shifted(parts, -origin), view_yaw=view_yaw,
         support=moved_support, friction=friction,
+        alternatives=tuple(DragStrategy(a.mode, a.face, moved(a.path)) for a in alternatives),
     )
 
 
@@ -113,10 +131,14 @@ def _catalogue() -> dict[str, ObjectSpec]:
     white, red = (0.95, 0.95, 0.92, 1.0), (0.75, 0.15, 0.1, 1.0)
     blue, clear = (0.2, 0.3, 0.8, 1.0), (0.7, 0.85, 0.9, 1.0)
     cup_handle = _rotated_z(ring(0.017, 0.025, 0.012, (0.046, 0.0, 0.05), white, 12,
-                                 (-0.5 * math.pi, 0.5 * math.pi), "xz"), 2.6)
+                                 (-0.5 * math.pi, 0.5 * math.pi), "xz"), HANDLE_ANGLE)
+    handle_path = tuple((math.cos(HANDLE_ANGLE) * (0.046 + 0.025 * math.cos(a)),
+                         math.sin(HANDLE_ANGLE) * (0.046 + 0.025 * math.cos(a)), 0.05 + 0.025 * math.sin(a))
+                        for a in np.linspace(1.0, -1.0, 7))
     specs = [
         _spec("A", "coffee cup", 0.30, "right", "body side, avoiding the handle",
-              (cylinder(0.041, 0.095, (0, 0, 0.0475), white), *cup_handle), _arc(0.041, 0.06)),
+              (cylinder(0.041, 0.095, (0, 0, 0.0475), white), *cup_handle), _arc(0.041, 0.06, stop=0.6),
+              alternatives=(DragStrategy("right", "down the outer face of the handle", handle_path),)),
         _spec("B", "cup-and-ball", 0.15, "right", "the thick handle (ken)",
               (cylinder(0.024, 0.025, (0, 0, 0.0125), red), cylinder(0.018, 0.09, (0, 0, 0.07), WOOD),
                sphere(0.03, (0, 0, 0.145), red)), _arc(0.018, 0.07, n=5)),
