@@ -75,3 +75,64 @@ def test_a_bit_flipped_anywhere_in_summary_or_footer_never_changes_what_is_read(
         assert _read(damaged) == _read(good)
     except EventlogError as e:  # refused in one line is fine; different data is not
         assert "\n" not in str(e)
+
+
+def _chunk_offsets(data: bytes) -> list[int]:
+    """Where each Chunk record starts, walking the records of the data section."""
+    offsets, pos = [], 8
+    while pos < len(data) - 8 and data[pos] != 0x0F:  # up to DataEnd
+        if data[pos] == 0x06:
+            offsets.append(pos)
+        pos += 9 + struct.unpack_from("<Q", data, pos + 1)[0]
+    return offsets
+
+
+def _bomb_file(path: Path, declared: int, payload: bytes) -> Path:
+    """A file of one zstd chunk declaring ``declared`` bytes uncompressed and holding ``payload`` compressed."""
+    import zstandard
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import Chunk, DataEnd, Footer, Header
+
+    builder = RecordBuilder()
+    for record in (Header(profile="", library="bomb"),
+                   Chunk(compression="zstd", data=zstandard.ZstdCompressor().compress(payload), message_start_time=0,
+                         message_end_time=0, uncompressed_crc=0, uncompressed_size=declared),
+                   DataEnd(data_section_crc=0), Footer(summary_start=0, summary_offset_start=0, summary_crc=0)):
+        record.write(builder)
+    path.write_bytes(b"\x89MCAP0\r\n" + builder.end() + b"\x89MCAP0\r\n")
+    return path
+
+
+@pytest.mark.parametrize("verb", ["recover", "replay", "view"])
+def test_a_chunk_declaring_more_than_the_limit_is_refused_before_it_is_read(good: Path, tmp_path: Path, cli,
+                                                                            verb: str) -> None:
+    data = bytearray(good.read_bytes())
+    at = _chunk_offsets(bytes(data))[0]
+    struct.pack_into("<Q", data, at + 25, 4 << 30)  # uncompressed_size: 4 GiB
+    bomb = tmp_path / "bomb.mcap"
+    bomb.write_bytes(bytes(data))
+    rest = {"view": ["-o", tmp_path / "out.rrd"], "recover": ["-o", tmp_path / "out.mcap"],
+            "replay": ["-o", tmp_path / "res.mcap"]}[verb]
+    result = cli(verb, bomb, *rest)
+    said = result.stdout + result.stderr
+    assert "declares 4294967296 bytes uncompressed, over the limit of 512 MB (eventlog --max-chunk-mb raises it)" \
+        in " ".join(said.split()), said
+    assert "Traceback" not in said and result.code in (0, 2)
+
+
+def test_a_chunk_holding_more_than_it_declares_stops_at_what_it_declares(tmp_path: Path, cli) -> None:
+    bomb = _bomb_file(tmp_path / "bomb.mcap", 1_000, bytes(64 << 20))  # 64 MiB of zeros in a few KB
+    assert bomb.stat().st_size < 10_000
+    error = cli("recover", bomb, "-o", tmp_path / "out.mcap").ok()
+    assert "decompresses to more bytes, not the 1000 it declares" in error.flat
+    with pytest.raises(EventlogError, match="decompresses to more bytes, not the 1000 it declares"):
+        _read(bomb)
+
+
+def test_the_limit_is_an_option(tmp_path: Path, cli) -> None:
+    bomb = _bomb_file(tmp_path / "zeros.mcap", 2 << 20, bytes(2 << 20))
+    assert "over the limit of 1 MB" in " ".join(cli("--max-chunk-mb", "1", "info", bomb).ok().stdout.split())
+    assert "over the limit" not in cli("--max-chunk-mb", "3", "info", bomb).stdout
+    for bad in ("0", "-1", "nan", "inf", "1e300"):
+        assert cli("--max-chunk-mb", bad, "info", bomb).one_line_error() == (
+            f"eventlog: --max-chunk-mb (a memory limit) must be above 0 and at most 65536, not {float(bad):g}")

@@ -13,6 +13,7 @@ import typer
 from eventlog.bus.security import Security, exposure_warning
 from eventlog.cli.console import err
 from eventlog.errors import EventlogError
+from eventlog.files.chunks import DEFAULT_CHUNK_LIMIT_MB, set_chunk_limit
 
 if TYPE_CHECKING:
     import zenoh
@@ -41,6 +42,7 @@ CONNECT_TIMEOUT_S = 3.0
 
 _security = Security()
 """The links' security, from the options before the verb (``eventlog --tls-ca ... record``)."""
+MAX_CHUNK_LIMIT_MB = 1 << 16
 
 
 @app.callback()
@@ -55,8 +57,15 @@ def security_options(
                                                  help="Its password (or EVENTLOG_PASSWORD).")] = None,
     credentials: Annotated[Path | None, typer.Option("--credentials", help="user:password lines a listening "
                                                      "process accepts.")] = None,
+    max_chunk_mb: Annotated[float, typer.Option("--max-chunk-mb", help="Refuse to read an MCAP chunk declaring "
+                                                "more than this many MB uncompressed (a resource limit).")]
+    = DEFAULT_CHUNK_LIMIT_MB,
 ) -> None:
     """Record, replay, diff and view robot grasping experiments."""
+    if not (math.isfinite(max_chunk_mb) and 0 < max_chunk_mb <= MAX_CHUNK_LIMIT_MB):
+        raise EventlogError(f"--max-chunk-mb (a memory limit) must be above 0 and at most {MAX_CHUNK_LIMIT_MB}, "
+                            f"not {max_chunk_mb:g}")
+    set_chunk_limit(max_chunk_mb)
     global _security
     _security = Security(tls_ca, tls_cert, tls_key, mtls, user, password, credentials)
     _security.check()

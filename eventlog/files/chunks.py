@@ -4,6 +4,9 @@ The ``mcap`` library parses every record into a Python object and merges message
 through a heap; for replay that is most of the reading time. Here a chunk is decompressed once,
 its message headers are read with one ``struct`` call each, and chunks whose time ranges overlap
 are sorted together, so messages come out in (log_time, topic, sequence) order at C speed.
+
+Decompression is bounded: a chunk declaring more than ``chunk_limit()`` bytes is refused before
+anything is allocated, and no chunk yields more than it declares (a decompression bomb stops there).
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ _MESSAGE = struct.Struct("<HIQQ")
 _CHUNK_HEAD = struct.Struct("<QQQI")
 _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x03, 0x04, 0x05, 0x06
 _zstd = zstandard.ZstdDecompressor()
+DEFAULT_CHUNK_LIMIT_MB = 512
+_limit = {"bytes": DEFAULT_CHUNK_LIMIT_MB << 20}
 
 RawMessage = tuple[int, int, int, int, bytes]
 """(log_time, channel_id, sequence, publish_time, data)."""
@@ -33,8 +38,43 @@ class ChunkError(ValueError):
     """A chunk that cannot be read: bad CRC, unknown compression, or broken records."""
 
 
+def set_chunk_limit(megabytes: float) -> None:
+    """The most bytes one chunk may declare uncompressed (``eventlog --max-chunk-mb``)."""
+    _limit["bytes"] = int(megabytes * (1 << 20))
+
+
+def chunk_limit() -> int:
+    return _limit["bytes"]
+
+
+def decompress(compression: str, data: bytes, size: int, where: str) -> bytes:
+    """A chunk's ``data`` uncompressed; refused when it declares over the limit or holds more than ``size``."""
+    if size > chunk_limit():
+        raise ChunkError(f"{where} declares {size} bytes uncompressed, over the limit of {chunk_limit() >> 20} MB "
+                         "(eventlog --max-chunk-mb raises it)")
+    try:
+        if compression == "zstd":
+            with _zstd.stream_reader(data, read_across_frames=True) as stream:
+                out = stream.read(size + 1)
+        elif compression == "lz4":
+            out = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size + 1)
+        elif compression:
+            raise ChunkError(f"{where} uses unknown compression {compression!r}")
+        else:
+            out = data
+    except (zstandard.ZstdError, RuntimeError) as e:
+        raise ChunkError(f"{where} does not decompress: {e}") from None
+    if len(out) != size:
+        raise ChunkError(f"{where} decompresses to {'more' if len(out) > size else len(out)} bytes, "
+                         f"not the {size} it declares")
+    return out
+
+
 def chunk_records(f: IO[bytes], index: ChunkIndex, validate_crc: bool = True) -> bytes:
     """The uncompressed records of the chunk that ``index`` points to."""
+    end = f.seek(0, io.SEEK_END)
+    if index.chunk_start_offset + index.chunk_length > end:
+        raise ChunkError(f"no chunk at offset {index.chunk_start_offset} (the index points past the end)")
     f.seek(index.chunk_start_offset)
     raw = f.read(index.chunk_length)
     if len(raw) < index.chunk_length or raw[0] != _OP_CHUNK:
@@ -45,16 +85,7 @@ def chunk_records(f: IO[bytes], index: ChunkIndex, validate_crc: bool = True) ->
     compression = raw[pos + 4:pos + 4 + name_len].decode()
     pos += 4 + name_len
     (data_len,) = struct.unpack_from("<Q", raw, pos)
-    data = raw[pos + 8:pos + 8 + data_len]
-    try:
-        if compression == "zstd":
-            data = _zstd.decompress(data, max_output_size=size)
-        elif compression == "lz4":
-            data = lz4.frame.decompress(data)
-        elif compression:
-            raise ChunkError(f"chunk at offset {index.chunk_start_offset} uses unknown compression {compression!r}")
-    except (zstandard.ZstdError, RuntimeError) as e:
-        raise ChunkError(f"chunk at offset {index.chunk_start_offset} does not decompress: {e}") from None
+    data = decompress(compression, raw[pos + 8:pos + 8 + data_len], size, f"chunk at offset {index.chunk_start_offset}")
     if validate_crc and crc and zlib.crc32(data) != crc:
         raise ChunkError(f"chunk at offset {index.chunk_start_offset} fails its CRC check")
     return data

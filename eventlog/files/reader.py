@@ -7,6 +7,7 @@ JSON, and come raw (``event`` is None) when it is neither JSON nor protobuf of a
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import stat
 import struct
@@ -23,7 +24,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.summary import Summary
 
 from eventlog.errors import EventlogError, warn
-from eventlog.files.chunks import ChunkError, chunk_records, overlapping_groups, split_records
+from eventlog.files.chunks import ChunkError, chunk_records, decompress, overlapping_groups, split_records
 from eventlog.files.codec import decodable, decode
 from eventlog.files.storage import is_url, open_url
 from schemas import Event
@@ -126,7 +127,7 @@ class LogReader:
             return None
         try:
             self._file.seek(0)
-            return SeekingReader(self._file, validate_crcs=True).get_summary()
+            return _seeking(self._file).get_summary()
         except _READ_ERRORS:
             return None
 
@@ -165,7 +166,7 @@ class LogReader:
                 contents.chunk_compression[index.compression or "none"] = (
                     contents.chunk_compression.get(index.compression or "none", 0) + 1)
             self._file.seek(0)
-            reader = SeekingReader(self._file, validate_crcs=True)
+            reader = _seeking(self._file)
             try:
                 contents.metadata = list(reader.iter_metadata())
                 contents.attachments = list(reader.iter_attachments())
@@ -194,7 +195,7 @@ class LogReader:
                               record_size_limit=max(1, _file_size(self._file)))
         try:
             for record in stream.records:
-                inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
+                inner = _chunk_contents(record) if isinstance(record, Chunk) else [record]
                 if isinstance(record, Chunk) and chunks:
                     contents.chunk_compression[record.compression or "none"] = (
                         contents.chunk_compression.get(record.compression or "none", 0) + 1)
@@ -311,6 +312,18 @@ def _refuse_special(path: Path) -> None:
     for test, kind in _SPECIAL:
         if test(mode):
             raise EventlogError(f"{path}: is {kind}, not an MCAP file (eventlog reads regular files only)")
+
+
+def _seeking(f: IO[bytes]) -> SeekingReader:
+    """The mcap library's indexed reader, no record allowed to be longer than the file."""
+    return SeekingReader(f, validate_crcs=True, record_size_limit=max(1, _file_size(f)))
+
+
+def _chunk_contents(chunk: Chunk) -> list[Any]:
+    """The records of a chunk met in a linear scan, decompressed within the chunk limit."""
+    data = decompress(chunk.compression, chunk.data, chunk.uncompressed_size,
+                      f"chunk of messages {chunk.message_start_time}-{chunk.message_end_time}")
+    return breakup_chunk(dataclasses.replace(chunk, compression="", data=data), validate_crc=True)
 
 
 def summary_crc_ok(f: IO[bytes]) -> bool:
