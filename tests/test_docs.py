@@ -1,7 +1,8 @@
 """Docs that run: every command and Python example of the pages below is executed, its shown output checked.
 
 Console blocks: ``$ command`` lines and the output they print (``...`` stands for lines left out); a shown
-line must be among the printed lines (whitespace runs made one). Pages run in a fresh folder that holds a
+line must be among the printed lines, whitespace runs made one and numbers masked (the simulation may
+change counts and sizes; the Python examples assert the numbers that matter). Pages run in a fresh folder that holds a
 link to the goldens (``recordings/``). ``py``/``toml`` blocks are excerpts of the example package and
 must still stand in its files.
 """
@@ -33,6 +34,7 @@ WITH_PLUGIN = "log-your-own-sensor.md"
 """The page run in shells, with the example plugin package installed."""
 SHELL_SYNTAX = re.compile(r"[&|;<>`$]")
 _FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
+_NUMBER = re.compile(r"\d+(\.\d+)?")
 
 
 def blocks(page: str, *languages: str) -> list[str]:
@@ -52,7 +54,8 @@ def commands(block: str) -> list[tuple[str, list[str]]]:
 
 
 def _flat(text: str) -> str:
-    return " ".join(text.split())
+    """Whitespace runs made one, every number made ``N``: counts and sizes follow the simulation, the shape stays."""
+    return _NUMBER.sub("N", " ".join(text.split()))
 
 
 def check_shown(shown: list[str], printed: str, where: str) -> None:

@@ -1,4 +1,4 @@
 """A lab thermometer as an eventlog plugin: schemas, a publisher, a consumer and a view hook."""
 
-TEMPERATURE = "lab/thermo/temperature"
-OVERHEAT = "lab/thermo/overheat"
+TEMPERATURE = "eventlog/lab/thermo/temperature"
+OVERHEAT = "eventlog/lab/thermo/overheat"
