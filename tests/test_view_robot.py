@@ -14,7 +14,20 @@ from consumers.robots.mobile import ROBOT_FRAME
 from eventlog.files.writer import LogWriter
 from eventlog.view import convert
 from producers.robots.mobile import NAMES
-from schemas import JointState, Pose, RobotCommand, Vector3, topics
+from schemas import (
+    BaseGoal,
+    GripperCommand,
+    GripperState,
+    JointState,
+    JointTrajectory,
+    Pose,
+    RobotCommand,
+    RobotFault,
+    TaskResult,
+    Vector3,
+    topics,
+)
+from schemas.robot import JointTrajectoryPoint
 from tests.view_logs import header
 
 ROBOT = "mobile_manipulator"
@@ -78,3 +91,40 @@ def test_the_teach_arm_is_drawn_link_by_link_from_its_joint_states(tmp_path: Pat
     assert {f"world/robots/teach_arm/links/panda_joint{i}" for i in range(1, 8)} <= links
     joints = stats.rows["plots/teach_arm_joints/panda_joint1"]
     assert joints == stats.rows["world/robots/teach_arm/links/panda_joint1"] > 0
+
+
+def test_the_robots_bus_events_are_drawn(tmp_path: Path) -> None:
+    """A planned trajectory becomes the hand's path (each point a different place), a base goal a frame, the
+    gripper's command, opening and load series, and faults and results lines in the robot's log."""
+    arm = list(NAMES[3:3 + len(SPEC.home)])
+    reach = [[*SPEC.home[:-1], SPEC.home[-1] + 0.3 * k] for k in range(3)]
+    reach = [[q[0] + 0.4 * k, *q[1:]] for k, q in enumerate(reach)]
+    points = [JointTrajectoryPoint(positions=q, velocities=[0.0] * len(q), accelerations=[0.0] * len(q),
+                                   time_from_start_ns=k * 10**8) for k, q in enumerate(reach)]
+    with LogWriter(tmp_path / "bus.mcap") as w:
+        w.write(topics.MOBILE_BASE_GOAL, BaseGoal(header=header(0, 10**8, "world"), robot=ROBOT, trial=0,
+                                                  pose=Pose(Vector3(0.5, 0.1, 0.0))))
+        w.write(topics.MOBILE_TRAJECTORY, JointTrajectory(header=header(0, 2 * 10**8), robot=ROBOT, trial=0,
+                                                          joint_names=arm, points=points, purpose="approach"))
+        w.write(topics.MOBILE_GRIPPER_COMMAND, GripperCommand(header=header(0, 3 * 10**8), robot=ROBOT, trial=0,
+                                                              close=True, stop_load_n=5.0))
+        w.write(topics.MOBILE_GRIPPER, GripperState(header=header(0, 4 * 10**8), robot=ROBOT, width_m=0.03,
+                                                    load_n=4.5, contacts=["A"]))
+        w.write(topics.MOBILE_FAULT, RobotFault(header=header(0, 5 * 10**8), robot=ROBOT, trial=0,
+                                                command="eventlog.JointTrajectory", reason="beyond the joint limits"))
+        w.write(topics.MOBILE_RESULT, TaskResult(header=header(0, 6 * 10**8), robot=ROBOT, trial=0, success=True,
+                                                 stage="done", duration_s=2.0))
+    stats = convert([tmp_path / "bus.mcap"], tmp_path / "bus.rrd")
+    assert sum(stats.as_text.values()) == 0, stats.as_text
+    store = RrdReader(tmp_path / "bus.rrd").stream().collect()
+    plan = store.reader(index="sim_time", contents=f"{ROOT}/plan").to_arrow_table()
+    (path,) = plan.column(f"{ROOT}/plan:LineStrips3D:strips").to_pylist()[0]
+    assert len(path) == 3 and len({tuple(np.round(p, 4)) for p in path}) == 3
+    assert f"{ROOT}/base_goal" in set(store.schema().entity_paths())
+    for series in ("m/commanded", "m/width", "N/load"):
+        unit, name = series.split("/")
+        assert stats.rows[f"plots/{ROBOT}_gripper_{unit}/{name}"] == 1
+    log = store.reader(index="sim_time", contents=f"/log/robots/{ROBOT}").to_arrow_table()
+    lines = log.column(f"/log/robots/{ROBOT}:TextLog:text").to_pylist()
+    assert [line[0].split(":")[1].split()[0] for line in lines] == ["base", "approach", "gripper",
+                                                                    "eventlog.JointTrajectory", "task"]

@@ -21,7 +21,7 @@ def _roots(entities: Iterable[str], prefix: str, depth: int) -> list[str]:
     return sorted(found)
 
 
-UNITS = ("mm", "m", "rad", "0-1")
+UNITS = ("mm", "m", "rad", "N", "0-1")
 """Units a plot's root name may end in (``plots/leap_palm_mm``: the Leap palm, in mm)."""
 
 

@@ -16,7 +16,7 @@ import rerun as rr
 
 from eventlog.files.codec import decodable, decode
 from eventlog.files.reader import LogMessage
-from eventlog.view import frames, kinect, laser, leap, robot, teach, text, truth  # noqa: F401  (they register handlers)
+from eventlog.view import frames, kinect, laser, leap, robot, robot_tasks, teach, text, truth  # noqa: F401  (they register handlers)
 from eventlog.view.blueprint import blueprint, layout_key
 from eventlog.view.plugin_views import plugin_handler
 from eventlog.view.registry import HANDLERS
