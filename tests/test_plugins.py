@@ -133,3 +133,12 @@ def test_a_view_hook_draws_its_schema_and_a_failing_one_falls_back_to_text(tmp_p
         plugin_handler.cache_clear()
     assert stats.drawn[ViewProbe.__schema__] == 2 and stats.as_text[ViewProbe.__schema__] == 2
     assert stats.rows.get("plots/probe/value")
+
+
+def test_run_picks_up_a_plugin_consumer(site: Path, tmp_path: Path) -> None:
+    from eventlog.bus.session import free_endpoint
+
+    result = _eventlog(site, tmp_path, "run", "--consumers", "badlab.rogue", "--duration", "0.2",
+                       "--listen", free_endpoint())
+    assert result.returncode == 0, result.stderr
+    assert "running badlab.rogue" in result.stderr and "0 events in" in result.stderr
