@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 import pytest
 
+from consumers.teach import finddd as finddd_module
 from consumers.teach.camera import Intrinsics
 from consumers.teach.collar import collar_descriptors, fuse_depth
 from consumers.teach.finddd import (
@@ -171,3 +174,44 @@ def test_a_reused_output_buffer_gives_the_same_descriptors() -> None:
     buffer = np.full((params.dims, 120, 160), np.nan, np.float32)
     assert np.array_equal(finddd(depth.astype(np.float32), intr, params, out=buffer),
                           finddd(depth.astype(np.float32), intr, params))
+
+
+def kinect_like_frame() -> tuple[np.ndarray, Intrinsics]:
+    """A seeded 640x480 depth frame: a bump on a slanted wall, sensor noise, scattered and block holes."""
+    rng = np.random.default_rng(18)
+    v, u = np.mgrid[0:480, 0:640]
+    depth = (1.1 - 0.2 * np.exp(-((u - 300) ** 2 + (v - 260) ** 2) / 9000.0) + 0.0004 * u
+             + rng.normal(0, 0.0015, u.shape))
+    depth[rng.random(depth.shape) < 0.03] = 0.0
+    depth[100:140, 500:560] = 0.0
+    return depth.astype(np.float32), Intrinsics(fx=525.0, fy=525.0, cx=319.5, cy=239.5, width=640, height=480)
+
+
+# SHA-256 of the descriptors the serial implementation (before the work was split over threads) gave
+SERIAL_DIGESTS = {
+    (FindddParams(), None): "a32fc375f8ef337b80c80d876020f79be805d9a817daffcb898dbac97fd87eac",
+    (FindddParams(), (37, 21, 611, 433)): "ece2e2111df2fff09e336d27641cd3d25457065e7aae6148f4cac3a2dbfb9d25",
+    (FindddParams(rings=(1, 4, 8), smooth=1, step=1, cell=4, grid=4), None):
+        "252c2172720cdff2fb8447f0b92985cbead2c4935a955a1bba63167a73de0062",
+    (FindddParams(rings=(1, 4, 8), smooth=1, step=1, cell=4, grid=4), (37, 21, 611, 433)):
+        "9e667eca6abc42e54469fa8126ea1b49272c5bd0651bf8ce99da3249178ce701",
+}
+
+
+@pytest.mark.parametrize(("params", "region"), list(SERIAL_DIGESTS))
+def test_threaded_descriptors_are_bit_for_bit_those_of_the_serial_implementation(
+        params: FindddParams, region: tuple[int, int, int, int] | None) -> None:
+    depth, intr = kinect_like_frame()
+    digest = hashlib.sha256(finddd(depth, intr, params, region=region).tobytes()).hexdigest()
+    assert digest == SERIAL_DIGESTS[params, region]
+
+
+def test_descriptors_do_not_depend_on_the_thread_count_or_band_height(monkeypatch: pytest.MonkeyPatch) -> None:
+    depth, intr = kinect_like_frame()
+    depth, intr = depth[:200, :260], Intrinsics(fx=525.0, fy=525.0, cx=129.5, cy=99.5, width=260, height=200)
+    params = FindddParams()
+    reference = finddd(depth, intr, params)
+    for workers, rows in ((1, 200), (3, 7), (2, 1)):
+        monkeypatch.setattr(finddd_module, "WORKERS", workers)
+        monkeypatch.setattr(finddd_module, "BAND_ROWS", rows)
+        assert np.array_equal(finddd(depth, intr, params), reference), (workers, rows)

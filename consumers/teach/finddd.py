@@ -4,16 +4,49 @@ Plain functions, arrays in and arrays out. Surface normals come from the smoothe
 normal votes softly into orientation bins spread over the hemisphere facing the camera; one
 integral image per bin gives every cell sum in four lookups; the descriptor of a pixel is the
 concatenation of the bin sums of a ``grid`` x ``grid`` array of ``cell``-pixel cells centred on it,
-L2-normalised. Everything is vectorised over pixels.
+L2-normalised. Everything is vectorised over pixels, and spread over the cores in row bands and
+bins (OpenCV and NumPy release the GIL): every task writes its own slice with the same operations
+in the same order as one thread would, so the descriptors are bit-for-bit those of a serial run.
 """
 
 from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
 
 import cv2
 import msgspec
 import numpy as np
 
 from .camera import Intrinsics
+
+_T = TypeVar("_T")
+WORKERS = max(1, min(os.cpu_count() or 1, 8))
+"""Threads a descriptor computation uses (at most 8: beyond that the memory bus is the limit)."""
+BAND_ROWS = 16
+"""Rows per band of the per-pixel stages: a band of every bin's cell sums stays in the cache."""
+_pools: dict[int, ThreadPoolExecutor] = {}
+
+
+def _parallel(work: Callable[[_T], object], items: Iterable[_T]) -> None:
+    """Run ``work`` on every item over ``WORKERS`` threads (one pool per process, so a forked child
+    makes its own) and re-raise the first error. Each item writes its own slice of the result."""
+    items = list(items)
+    if WORKERS == 1 or len(items) <= 1:
+        for item in items:
+            work(item)
+        return
+    pool = _pools.get(os.getpid())
+    if pool is None:
+        pool = _pools[os.getpid()] = ThreadPoolExecutor(WORKERS, thread_name_prefix="finddd")
+    for _ in pool.map(work, items):
+        pass
+
+
+def _bands(rows: int) -> list[tuple[int, int]]:
+    return [(r, min(r + BAND_ROWS, rows)) for r in range(0, rows, BAND_ROWS)]
 
 
 class FindddParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -114,14 +147,23 @@ def soft_votes(normals: np.ndarray, valid: np.ndarray, centres: np.ndarray, spac
     cos(n, c) - cos(spacing) (falling to 0 at that distance), normalised to sum 1 over the
     bins; invalid pixels vote nothing."""
     h, w = valid.shape
-    cos = centres @ np.ascontiguousarray(normals.transpose(2, 0, 1)).reshape(3, h * w)  # no copy from surface_normals
-    cos -= np.float32(np.cos(spacing))
-    np.maximum(cos, 0.0, out=cos)
-    total = cos.sum(axis=0)
-    scale = np.zeros_like(total)
-    np.divide(valid.reshape(-1).astype(np.float32), total, out=scale, where=total > 0)
-    cos *= scale
-    return cos.reshape(centres.shape[0], h, w)
+    flat = np.ascontiguousarray(normals.transpose(2, 0, 1)).reshape(3, h * w)  # no copy from surface_normals
+    mask = valid.reshape(-1)
+    votes = np.empty((centres.shape[0], h * w), np.float32)
+    floor = np.float32(np.cos(spacing))
+
+    def band(rows: tuple[int, int]) -> None:
+        a, b = rows[0] * w, rows[1] * w
+        cos = centres @ flat[:, a:b]
+        cos -= floor
+        np.maximum(cos, 0.0, out=cos)
+        total = cos.sum(axis=0)
+        scale = np.zeros_like(total)
+        np.divide(mask[a:b].astype(np.float32), total, out=scale, where=total > 0)
+        np.multiply(cos, scale, out=votes[:, a:b])
+
+    _parallel(band, _bands(h))
+    return votes.reshape(centres.shape[0], h, w)
 
 
 def integral_image(plane: np.ndarray) -> np.ndarray:
@@ -155,29 +197,43 @@ def descriptors_from_votes(votes: np.ndarray, cell: int, grid: int,
     half = (grid * cell) // 2
     pad = half + cell
     offsets = [(pad + v0 - half + i * cell, pad + u0 - half + j * cell) for i in range(grid) for j in range(grid)]
-    padded = np.zeros((h + 2 * pad, w + 2 * pad), np.float32)
-    sums = []
-    energy = None
-    for k in range(b):
-        padded[pad:pad + h, pad:pad + w] = votes[k]
-        s = cell_sums(integral_image(padded), cell)
-        sums.append(s)
-        energy = s * s if energy is None else cv2.accumulateSquare(s, energy)
-    norm2 = np.zeros((rh, rw), np.float32)
-    assert energy is not None, "no bins"
-    for top, left in offsets:
-        norm2 += energy[top:top + rh, left:left + rw]
-    inv = np.zeros_like(norm2)
-    np.divide(1.0, np.sqrt(norm2), out=inv, where=norm2 > 0)
     shape = (len(offsets) * b, rh, rw)
+    if b == 0:
+        raise ValueError("no bins")
     if out is None:
         out = np.empty(shape, np.float32)
     elif out.shape != shape or out.dtype != np.float32 or not out.flags.c_contiguous:
         raise ValueError(f"out must be a contiguous float32 array of shape {shape}")
+    sums = np.empty((b, h + 2 * pad - cell + 1, w + 2 * pad - cell + 1), np.float32)
+
+    def bin_sums(k: int) -> None:
+        padded = np.zeros((h + 2 * pad, w + 2 * pad), np.float32)
+        padded[pad:pad + h, pad:pad + w] = votes[k]
+        sums[k] = cell_sums(integral_image(padded), cell)
+
+    _parallel(bin_sums, range(b))
+    energy = np.empty(sums.shape[1:], np.float32)
+
+    def energy_band(rows: tuple[int, int]) -> None:
+        e = energy[rows[0]:rows[1]]
+        np.multiply(sums[0, rows[0]:rows[1]], sums[0, rows[0]:rows[1]], out=e)
+        for k in range(1, b):
+            cv2.accumulateSquare(sums[k, rows[0]:rows[1]], e)
+
+    _parallel(energy_band, _bands(energy.shape[0]))
     cells = out.reshape(len(offsets), b, rh, rw)
-    for c, (top, left) in enumerate(offsets):
-        for k in range(b):
-            cv2.multiply(sums[k][top:top + rh, left:left + rw], inv, dst=cells[c, k])
+
+    def out_band(rows: tuple[int, int]) -> None:
+        r0, r1 = rows
+        norm2 = np.zeros((r1 - r0, rw), np.float32)
+        for top, left in offsets:
+            norm2 += energy[top + r0:top + r1, left:left + rw]
+        inv = np.zeros_like(norm2)
+        np.divide(1.0, np.sqrt(norm2), out=inv, where=norm2 > 0)
+        for c, (top, left) in enumerate(offsets):
+            np.multiply(sums[:, top + r0:top + r1, left:left + rw], inv, out=cells[c, :, r0:r1])
+
+    _parallel(out_band, _bands(rh))
     return out
 
 

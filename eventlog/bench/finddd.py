@@ -1,11 +1,12 @@
 """``eventlog bench finddd``: FINDDD descriptors of a simulated Kinect frame, dense and per collar box.
 
-Goal: a dense 640x480 frame in at most 100 ms, twenty times faster than the "few seconds" of
-the original C++ (Ramisa et al. 2013).
+Goal: a dense 640x480 frame in at most 33 ms, the Kinect's frame period (issue 18.4); the work is spread over
+``workers`` threads, which the output reports with the machine's load, since a shared machine's timings are noise.
 """
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Any
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from consumers.teach.camera import Intrinsics, depth_metres
 from consumers.teach.collar import collar_descriptors
-from consumers.teach.finddd import FindddParams, finddd
+from consumers.teach.finddd import WORKERS, FindddParams, finddd
 from eventlog.runtime.scenarios import ScenarioArgs, scenario_events
 from schemas import CameraCalibration, CollarBox, RawImage, topics
 
@@ -46,8 +47,10 @@ def run(runs: int = 5) -> dict[str, Any]:
     params = FindddParams()
     buffer = np.empty((params.dims, *depth.shape), np.float32)
     return {
-        "goals": {"dense_frame_ms": "<= 100"},
+        "goals": {"dense_frame_ms": "<= 33"},
         "descriptor_dims": params.dims,
+        "workers": WORKERS,
+        "load_average_1min": round(os.getloadavg()[0], 2),
         "dense_frame_ms": _best_ms(lambda: finddd(depth, intr, params, out=buffer), runs),
         "dense_frame_new_buffer_ms": _best_ms(lambda: finddd(depth, intr, params), runs),
         "collar_box": {"width": box[2] - box[0], "height": box[3] - box[1],
