@@ -126,3 +126,15 @@ def test_info_and_diff_read_urls(memory: str, cli) -> None:
         f"{memory.removeprefix('memory:/')}/a.mcap")
     assert cli("diff", f"{memory}/a.mcap", f"{memory}/a.mcap").code == 0
     assert cli("diff", f"{memory}/a.mcap", f"{memory}/b.mcap").code == 1
+
+
+def test_export_writes_tables_to_a_url(memory: str, cli) -> None:
+    import pyarrow.parquet as pq
+
+    _write(f"{memory}/a.mcap", stream(30, 10_000_000))
+    out = cli("export", f"{memory}/a.mcap", "-o", f"{memory}/tables").ok().stdout
+    assert f"-> {memory}/tables/eventlog.laser.sample.parquet" in " ".join(out.split())
+    with fsspec.open(f"{memory}/tables/eventlog.laser.sample.parquet", "rb") as f:
+        assert pq.read_table(f).num_rows == 30
+    assert "already exists" in cli("export", f"{memory}/a.mcap", "-o", f"{memory}/tables").one_line_error()
+    cli("export", f"{memory}/a.mcap", "-o", f"{memory}/tables", "--force").ok()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -14,7 +13,8 @@ from eventlog.cli.options import app
 @app.command()
 def export(
     file: Annotated[str, typer.Argument(help="MCAP file (a path or an fsspec URL).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Directory for the tables (created if missing).")],
+    output: Annotated[str, typer.Option("-o", "--output", help="Directory for the tables (created if missing; "
+                                        "a path or an fsspec URL).")],
     fmt: Annotated[str, typer.Option("--format", help="parquet or csv.")] = "parquet",
     topics: Annotated[list[str] | None, typer.Option("--topics", help="Only these topics (repeatable).")] = None,
     images: Annotated[str, typer.Option("--images", help="Bytes fields (image pixels): none (left out), inline "

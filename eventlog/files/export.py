@@ -23,6 +23,7 @@ import pyarrow.parquet as pq
 from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output, check_output
 from eventlog.files.reader import LogMessage, LogReader
+from eventlog.files.storage import is_url, local_folder
 
 FORMATS = ("parquet", "csv")
 IMAGE_MODES = ("none", "inline", "files")
@@ -171,6 +172,10 @@ def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topi
         raise EventlogError(f"--images must be one of {', '.join(IMAGE_MODES)}, not {images!r}")
     if fmt == "csv" and images == "inline":
         raise EventlogError("--images inline needs --format parquet (CSV has no binary cells); use --images files")
+    if is_url(folder):
+        with local_folder(folder, force=force) as local:
+            return [Exported(e.topic, f"{str(folder).rstrip('/')}/{Path(e.path).name}", e.rows)
+                    for e in export(source, local, fmt=fmt, topics=topics, images=images)]
     folder = Path(folder)
     with LogReader(source) as reader:
         available = sorted({c.topic for c in reader.contents.channels.values()})

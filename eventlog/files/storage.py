@@ -27,7 +27,7 @@ def is_url(source: object) -> TypeGuard[str]:
 
 def open_url(url: str, mode: str) -> IO[bytes]:
     """An fsspec file for ``url`` in ``"rb"`` or ``"wb"``; missing files and protocols as one-line errors."""
-    fs, path = _fs(url)
+    fs, path = filesystem(url)
     try:
         if mode == "rb":
             if fs.isdir(path):
@@ -44,7 +44,7 @@ def size_of(source: str | Path) -> int:
     """The size in bytes of a local file or of the object at a URL."""
     if not is_url(source):
         return Path(source).stat().st_size
-    fs, path = _fs(source)
+    fs, path = filesystem(source)
     return int(fs.size(path))
 
 
@@ -53,7 +53,8 @@ def name_of(source: str | Path) -> str:
     return str(source).rstrip("/").rsplit("/", 1)[-1] if is_url(source) else Path(source).name
 
 
-def _fs(url: str):  # noqa: ANN202  (fsspec has no type hints)
+def filesystem(url: str):  # noqa: ANN201  (fsspec has no type hints)
+    """(fsspec filesystem, path in it) of a URL; an unknown protocol as a one-line error."""
     import fsspec
 
     try:
@@ -69,7 +70,7 @@ def local_input(source: str | Path) -> Iterator[Path]:
     if not is_url(source):
         yield Path(source)
         return
-    fs, path = _fs(str(source))
+    fs, path = filesystem(str(source))
     if not fs.isfile(path):
         raise EventlogError(f"{source}: no such file")
     with tempfile.TemporaryDirectory(prefix="eventlog-") as folder:
@@ -84,10 +85,30 @@ def local_output(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     if not is_url(target):
         yield Path(target)
         return
-    fs, path = _fs(str(target))
+    fs, path = filesystem(str(target))
     if fs.exists(path) and not force:
         raise EventlogError(f"{target}: already exists (use --force to overwrite)")
     with tempfile.TemporaryDirectory(prefix="eventlog-") as folder:
         local = Path(folder) / name_of(target)
         yield local
         fs.put_file(str(local), path)
+
+
+@contextmanager
+def local_folder(target: str | Path, *, force: bool = False) -> Iterator[Path]:
+    """A local folder to write the files of ``target`` in: itself, or a temporary one uploaded to the URL
+    (file by file, keeping the layout) once everything in it is written; existing files need ``force``."""
+    if not is_url(target):
+        yield Path(target)
+        return
+    fs, path = filesystem(target)
+    with tempfile.TemporaryDirectory(prefix="eventlog-") as folder:
+        out = Path(folder) / "out"
+        yield out
+        uploads = {local: f"{path.rstrip('/')}/{local.relative_to(out).as_posix()}"
+                   for local in sorted(p for p in out.rglob("*") if p.is_file())}
+        existing = [remote for remote in uploads.values() if fs.exists(remote)]
+        if existing and not force:
+            raise EventlogError(f"{target}: {existing[0]} already exists (use --force to overwrite)")
+        for local, remote in uploads.items():
+            fs.put_file(str(local), remote)
