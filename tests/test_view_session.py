@@ -65,7 +65,7 @@ def test_laser_drag_splits_as_the_grasp_counted(tmp_path: Path) -> None:
     graph = ConsumerGraph([LaserDrag(), LaserGraspPose()])
     grasps: list[LaserGrasp] = []
     with LogWriter(tmp_path / "laser.mcap") as w:
-        for topic, event in laser_session(2, objects="A"):
+        for topic, event in laser_session(3, objects="A"):  # a seed whose drag has outliers
             w.write(topic, event)
             for out_topic, out in graph.feed(topic, event):
                 w.write(out_topic, out)
