@@ -119,26 +119,34 @@ def surface_normals(depth: np.ndarray, intr: Intrinsics, smooth: int = 2,
     ok = np.zeros((h, w), bool)
     if h <= 2 * s or w <= 2 * s:
         return planes.transpose(1, 2, 0), ok
-    x = z * ((np.arange(w, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
-    y = z * ((np.arange(h, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
-    inner = np.s_[s:-s, s:-s]
-    # tangents along u and v by central differences, on the pixels that have both neighbours
-    dux, duy, duz = (p[s:-s, 2 * s:] - p[s:-s, :-2 * s] for p in (x, y, z))
-    dvx, dvy, dvz = (p[2 * s:, s:-s] - p[:-2 * s, s:-s] for p in (x, y, z))
-    nx, ny, nz = planes[0][inner], planes[1][inner], planes[2][inner]
-    np.subtract(dvy * duz, dvz * duy, out=nx)
-    np.subtract(dvz * dux, dvx * duz, out=ny)
-    np.subtract(dvx * duy, dvy * dux, out=nz)
-    ok[inner] = (valid[inner] & valid[s:-s, 2 * s:] & valid[s:-s, : -2 * s]
-                 & valid[2 * s:, s:-s] & valid[: -2 * s, s:-s])
-    norm = np.sqrt(nx * nx + ny * ny + nz * nz)
-    good = ok[inner]
-    good &= norm > 0
-    scale = np.zeros_like(norm)
-    np.divide(1.0, norm, out=scale, where=good)
-    np.negative(scale, out=scale, where=nz > 0)  # towards the camera
-    for n in (nx, ny, nz):
-        n *= scale
+    ray_u = ((np.arange(w, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
+    ray_v = ((np.arange(h, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+
+    def band(rows: tuple[int, int]) -> None:
+        """Normals of inner rows [r0, r1) (image rows r0 + s ...) from image rows r0 ... r1 + 2s."""
+        r0, r1 = rows
+        n, zb, vb = r1 - r0, z[r0:r1 + 2 * s], valid[r0:r1 + 2 * s]
+        x, y = zb * ray_u, zb * ray_v[r0:r1 + 2 * s]
+        # tangents along u and v by central differences, on the pixels that have both neighbours
+        dux, duy, duz = (p[s:s + n, 2 * s:] - p[s:s + n, :-2 * s] for p in (x, y, zb))
+        dvx, dvy, dvz = (p[2 * s:, s:-s] - p[:n, s:-s] for p in (x, y, zb))
+        inner = np.s_[r0 + s:r1 + s, s:-s]
+        nx, ny, nz = planes[0][inner], planes[1][inner], planes[2][inner]
+        np.subtract(dvy * duz, dvz * duy, out=nx)
+        np.subtract(dvz * dux, dvx * duz, out=ny)
+        np.subtract(dvx * duy, dvy * dux, out=nz)
+        good = ok[inner]
+        np.logical_and.reduce([vb[s:s + n, s:-s], vb[s:s + n, 2 * s:], vb[s:s + n, :-2 * s], vb[2 * s:, s:-s],
+                               vb[:n, s:-s]], out=good)
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        good &= norm > 0
+        scale = np.zeros_like(norm)
+        np.divide(1.0, norm, out=scale, where=good)
+        np.negative(scale, out=scale, where=nz > 0)  # towards the camera
+        for c in (nx, ny, nz):
+            c *= scale
+
+    _parallel(band, _bands(h - 2 * s))
     return planes.transpose(1, 2, 0), ok
 
 
