@@ -15,8 +15,8 @@ from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
 from schemas import TaskResult, TrialStart, topics
 
 ARGS = ScenarioArgs("laser", seed=5, start_ns=1_700_000_000 * 10**9)
-COMMANDS = [topics.MOBILE_BASE_GOAL, topics.MOBILE_TRAJECTORY, topics.MOBILE_GRIPPER_COMMAND, topics.LASER_GRASP,
-            topics.LASER_RESULT]
+COMMANDS = [topics.MOBILE_BASE_GOAL, topics.MOBILE_TRAJECTORY, topics.MOBILE_GRIPPER_COMMAND, topics.LASER_RESULT]
+"""What the live planner put on the bus; its upstream consumers' outputs stay inside the live graph."""
 
 
 @pytest.fixture(scope="module")
@@ -41,6 +41,8 @@ def test_the_recording_holds_commands_and_what_the_robot_reported_trial_after_tr
     done = {e.trial: e.header.stamp_ns for _, e in events if isinstance(e, TaskResult)}
     assert len(starts) == 12 and len([1 for t, _ in events if t == topics.LASER_RESULT]) == 12
     assert len(done) >= 10 and sum(1 for t, _ in events if t == topics.MOBILE_JOINTS) > 1000
+    with LogReader(recording) as reader:
+        assert topics.LASER_GRASP not in {c.topic for c in reader.contents.channels.values()}
     for before, after in zip(starts, starts[1:]):  # the next trial starts once the robot is done
         assert done.get(before.trial, 0) < after.header.stamp_ns
 

@@ -86,7 +86,8 @@ def test_targets_in_the_robot_frame_hang_under_it(store: ChunkStore) -> None:
 
 def test_the_teach_arm_is_drawn_link_by_link_from_its_joint_states(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parent.parent / "recordings"
-    stats = convert([root / "teach-1b.expected.mcap"], tmp_path / "arm.rrd", topics=["eventlog/robot/teach_arm/*"])
+    # the recording holds what the arm reported (its driver runs beside the producers)
+    stats = convert([root / "teach-1b.mcap"], tmp_path / "arm.rrd", topics=["eventlog/robot/teach_arm/*"])
     links = {k for k in stats.rows if k.startswith("world/robots/teach_arm/links/")}
     assert {f"world/robots/teach_arm/links/panda_joint{i}" for i in range(1, 8)} <= links
     joints = stats.rows["plots/teach_arm_joints/panda_joint1"]

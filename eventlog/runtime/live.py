@@ -46,15 +46,18 @@ def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: thread
     return serve(session, build_graph(specs), stop)
 
 
-def serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str = "") -> dict[str, int]:
+def serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str = "",
+          published: frozenset[str] | None = None) -> dict[str, int]:
     """Feed ``graph`` every event on its input topics until ``stop``, then what is still queued, then its end;
     return counts in and out. Events are fed one at a time from this thread, in the order they arrive. With a
-    ``name``, a liveliness token under READY_PREFIX says when the subscribers are in place."""
+    ``name``, a liveliness token under READY_PREFIX says when the subscribers are in place; with ``published``,
+    only outputs on those topics go on the bus (the rest stay inside the graph)."""
     with consumer_errors():
-        return _serve(session, graph, stop, name)
+        return _serve(session, graph, stop, name, published)
 
 
-def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str) -> dict[str, int]:
+def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str,
+           published: frozenset[str] | None) -> dict[str, int]:
     inbox: queue.Queue[Received] = queue.Queue()
     publisher = EventPublisher(session)
     inputs = graph.inputs
@@ -81,14 +84,20 @@ def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, 
                 continue
             counts["in"] += 1
             for out_topic, derived in graph.feed(sample[0], event):
-                publisher.publish(out_topic, derived)
-                counts["out"] += 1
+                counts["out"] += _put(publisher, out_topic, derived, published)
         for out_topic, derived in graph.finish():
-            publisher.publish(out_topic, derived)
-            counts["out"] += 1
+            counts["out"] += _put(publisher, out_topic, derived, published)
     finally:
         if token is not None:
             token.undeclare()
         subscriber.undeclare()
         publisher.close()
     return counts
+
+
+def _put(publisher: EventPublisher, topic: str, event: Event, published: frozenset[str] | None) -> int:
+    """Publish one output unless ``published`` leaves its topic out; 1 when it went out."""
+    if published is not None and topic not in published:
+        return 0
+    publisher.publish(topic, event)
+    return 1

@@ -191,23 +191,28 @@ class LiveLoop:
     specs: list[ConsumerSpec]
     drivers: list[Driver]
     gate: RobotGate
+    published: frozenset[str]
+    """The consumers' outputs that go on the bus: the robots' commands and what the gate waits for (the other
+    derived events stay inside the live graph; replay rebuilds them)."""
 
 
 class _Node:
     """One live graph in a zenoh session of its own, on a thread."""
 
-    def __init__(self, name: str, graph: ConsumerGraph, listen: str, connect: list[str]):
+    def __init__(self, name: str, graph: ConsumerGraph, listen: str, connect: list[str],
+                 published: frozenset[str] | None = None):
         self.name = name
         self.session = open_session([listen], connect)
         self.stop = threading.Event()
         self.counts: dict[str, int] = {}
         self.error = ""
-        self.thread = threading.Thread(target=self._run, args=(graph,), name=f"eventlog-{name}", daemon=True)
+        self.thread = threading.Thread(target=self._run, args=(graph, published), name=f"eventlog-{name}",
+                                       daemon=True)
         self.thread.start()
 
-    def _run(self, graph: ConsumerGraph) -> None:
+    def _run(self, graph: ConsumerGraph, published: frozenset[str] | None) -> None:
         try:
-            self.counts = serve(self.session, graph, self.stop, self.name)
+            self.counts = serve(self.session, graph, self.stop, self.name, published)
         except Exception as e:  # reported by the runner, which fails the recording
             self.error = f"{self.name}: {type(e).__name__}: {e}"
 
@@ -269,7 +274,7 @@ def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenari
     started = time.monotonic()
     try:
         if loop is not None:
-            nodes = [_Node("consumers", build_graph(loop.specs), endpoints[1], endpoints[:1]),
+            nodes = [_Node("consumers", build_graph(loop.specs), endpoints[1], endpoints[:1], loop.published),
                      _Node("robots", ConsumerGraph(loop.drivers), endpoints[2], endpoints[:2])]  # type: ignore[arg-type]
         recorder_session = open_session([], endpoints)
         try:

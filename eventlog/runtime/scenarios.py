@@ -183,7 +183,9 @@ def live_loop(args: ScenarioArgs) -> LiveLoop:
     """The robot loop of a scenario: its planner and what feeds it live, its simulated robot, the gate."""
     planner, state_topic, done_topic = ROBOT_LOOPS[args.scenario]
     specs = specs_for(upstream(planner), {})
-    return LiveLoop(specs, drivers_for([s.cls for s in specs], args.seed), RobotGate(state_topic, done_topic))
+    drivers = drivers_for([s.cls for s in specs], args.seed)
+    commands = {t for d in drivers for t in d.inputs} & set(CONSUMERS[planner].outputs)
+    return LiveLoop(specs, drivers, RobotGate(state_topic, done_topic), frozenset(commands | {done_topic}))
 
 
 def record_scenario(args: ScenarioArgs, output: Path, *, realtime: bool = False, zenoh_args: ZenohArgs | None = None,
