@@ -136,3 +136,42 @@ def test_the_limit_is_an_option(tmp_path: Path, cli) -> None:
     for bad in ("0", "-1", "nan", "inf", "1e300"):
         assert cli("--max-chunk-mb", bad, "info", bomb).one_line_error() == (
             f"eventlog: --max-chunk-mb (a memory limit) must be above 0 and at most 65536, not {float(bad):g}")
+
+
+@pytest.fixture(scope="module")
+def far_future(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A log whose last messages carry the largest stamps MCAP holds (2^64-1), in log time and in the header."""
+    from eventlog.files.writer import LogWriter
+    from schemas import topics
+    from tests.log_support import laser
+
+    path = tmp_path_factory.mktemp("stamps") / "far.mcap"
+    with LogWriter(path) as writer:
+        for seq, stamp in enumerate((1_000, 2**63 - 1, 2**63, 2**64 - 1)):
+            writer.write(topics.LASER_SAMPLE, laser(seq, stamp))
+    return path
+
+
+@pytest.mark.parametrize("verb", ["info", "info --json", "recover", "replay", "diff", "view", "play"])
+def test_stamps_up_to_2_64_minus_1_read_in_every_verb(far_future: Path, tmp_path: Path, cli, verb: str) -> None:
+    from eventlog.bus.session import free_endpoint
+
+    rest = {"info": [], "info --json": ["--json"], "recover": ["-o", tmp_path / "out.mcap"],
+            "replay": ["-o", tmp_path / "res.mcap"], "diff": [far_future], "view": ["-o", tmp_path / "v.rrd"],
+            "play": ["--rate", "0", "--listen", free_endpoint()]}[verb]
+    cli(verb.split()[0], far_future, *rest).ok()
+    if verb == "recover":
+        assert [m[1] for m in _read(tmp_path / "out.mcap")] == [1_000, 2**63 - 1, 2**63, 2**64 - 1]
+
+
+def test_recover_keeps_at_least_what_the_index_guided_readers_read(good: Path, tmp_path: Path, cli) -> None:
+    data = bytearray(good.read_bytes())
+    first = _chunk_offsets(bytes(data))[0]
+    after = first + 9 + struct.unpack_from("<Q", data, first + 1)[0]  # the record after the first chunk
+    struct.pack_into("<Q", data, after + 1, 1 << 40)  # one bad record length, past which the index stays valid
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    assert _read(damaged) == _read(good)  # the index-guided reader reads it whole
+    result = cli("recover", damaged, "-o", tmp_path / "out.mcap").ok()
+    assert sorted(_read(tmp_path / "out.mcap")) == sorted(_read(good))
+    assert "recovered 440 messages" in result.flat and "by its index" in result.flat

@@ -230,6 +230,10 @@ class LogReader:
         for schema, channel, log_time, sequence, publish_time, data in rows:
             yield self._message(schema, channel, log_time, sequence, publish_time, data, raw)
 
+    def index_rows(self) -> Iterator[_Row]:
+        """Every message as (schema, channel, log_time, sequence, publish_time, data), read by the index only."""
+        return self._indexed_rows(None, None, None)
+
     def _indexed_rows(self, topics: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[_Row]:
         summary = self.summary
         assert summary is not None  # only called for an indexed log

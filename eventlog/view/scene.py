@@ -41,6 +41,9 @@ REPORTS = "reports"
 T = TypeVar("T")
 
 
+LATEST_NS = 2**63 - 1
+"""rerun's timelines are int64: MCAP stamps beyond (up to 2^64-1, after 2262-04-11) are shown at this one."""
+
 class Scene:
     """A recording stream with the current simulated time and trial, and what was sent so far."""
 
@@ -72,7 +75,7 @@ class Scene:
         The recording stream's clock is only moved when something is logged, since most high-rate rows go
         into batched columns that carry their own times.
         """
-        self.stamp_ns, self.trial = stamp_ns, trial
+        self.stamp_ns, self.trial = min(stamp_ns, LATEST_NS), trial
         self._clock_moved = True
 
     def log(self, entity: str, *archetypes: Any, static: bool = False) -> None:
