@@ -108,7 +108,7 @@ def record(
         signal.signal(signal.SIGQUIT, lambda *_: threading.Thread(target=_snapshot, args=(recorder,)).start())
     where = f"the last {plan.snapshot_s:g} s in memory, written to {plan.path(output, 0)}... on Ctrl-\\" \
         if plan.snapshot_s is not None else str(plan.path(output, 0)) + (" ..." if plan.numbered else "")
-    err.print(f"recording {', '.join(keyexprs)} into {where} (Ctrl-C to stop)")
+    err.print(f"recording {', '.join(keyexprs)} into {where} (Ctrl-C to stop)", soft_wrap=True)
     try:
         with status_line(recorder, err):
             stop.wait()
@@ -135,7 +135,7 @@ def record_scenario(options: ScenarioArgs, output: Path, realtime: bool, zenoh_a
     where = f", published on {', '.join(zenoh_args.listen + zenoh_args.connect)}" if \
         zenoh_args.listen or zenoh_args.connect else ""
     err.print(f"recording scenario {options.scenario} (seed {options.seed}, starting "
-              f"{options.metadata()['start_time']}) into {output}{where}")
+              f"{options.metadata()['start_time']}) into {output}{where}", soft_wrap=True)  # one line, for scripts
     report = record_loop(options, output, realtime=realtime, zenoh_args=zenoh_args, stop=stop_on_signals())
     print_recording(output, report.recorded)
     err.print(f"{report.simulated_s:.1f} simulated s in {report.wall_s:.1f} s wall")
