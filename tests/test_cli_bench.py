@@ -26,6 +26,13 @@ def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(c
         ratio = result["recorder"]["messages_per_s"] / result["mcap_writer"]["messages_per_s"]
         assert result["ratio"] == round(ratio, 3)
         assert result["meets_goal"] == (result["ratio"] >= result["goal"])
+        for reference in ("foxglove_writer", "bare_subscriber"):  # the issue 18.1 references, in the same run
+            assert result[f"ratio_to_{reference}"] == round(result["recorder"]["messages_per_s"] /
+                                                            result[reference]["messages_per_s"], 3)
+        assert result["foxglove_writer"]["file_bytes"] > 0
+    small = report["results"]["small_events"]
+    assert small["meets_bare_subscriber_goal"] == (small["ratio_to_bare_subscriber"] >= small["bare_subscriber_goal"])
+    assert report["load_average_1min"] >= 0
     protobuf, json_frames = report["results"]["depth_frames"], report["results"]["depth_frames_json"]
     compared = report["protobuf_vs_json"]
     assert compared["payload_bytes_ratio"] == round(protobuf["payload_bytes"] / json_frames["payload_bytes"], 3)

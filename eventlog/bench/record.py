@@ -8,12 +8,17 @@ the recorder's or reader's share); ``protobuf_vs_json`` compares the two.
 The recorder is a real ``eventlog record`` process listening on a free loopback port; this process
 publishes pre-encoded payloads into it as fast as zenoh takes them and stops it with SIGTERM once it
 reports every sample taken; its time runs until the file is closed (ends with the MCAP magic). The same
-payloads are then written straight with ``mcap.Writer`` (same chunk size, compression and indexes);
-``ratio`` is recorder throughput over that, each side the best of ``repeat`` runs.
+payloads are then written straight with ``mcap.Writer`` (same chunk size, compression and indexes) and with
+foxglove-sdk's MCAP writer (Rust; same chunk size and compression, its default compression threads), and
+published into a bare subscriber process that only counts them (the ceiling of any Python recorder on this bus).
+``ratio`` is recorder throughput over ``mcap.Writer``'s, ``ratio_to_foxglove_writer`` and
+``ratio_to_bare_subscriber`` over those references', every side the best of ``repeat`` runs in the same process,
+so the ratios hold on a loaded machine where absolute figures do not.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -23,7 +28,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import foxglove
 import numpy as np
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from mcap.writer import CompressionType, IndexType, Writer
 
 from eventlog.bench import throughput
@@ -35,8 +42,10 @@ from eventlog.files.writer import CHUNK_BYTES, schema_record
 from eventlog.runtime.recording import FlowControl, wait_until_connected
 from schemas import Event, Header, LaserSample, RawImage, topics
 
-GOALS = {"small_events": 0.3, "depth_frames": 0.7, "depth_frames_json": 0.7}
-"""Recorder throughput over plain mcap.Writer throughput each workload should reach."""
+GOALS = {"small_events": 0.3, "depth_frames": 1.5, "depth_frames_json": 0.7}
+"""Recorder throughput over plain mcap.Writer throughput each workload should reach (issue 18.1)."""
+BARE_SUBSCRIBER_GOALS = {"small_events": 0.7}
+"""Recorder throughput over a bare counting subscriber's each workload should reach (issue 18.1)."""
 WIDTH, HEIGHT = 640, 480
 LASER_PERIOD_NS = 1_000_000
 DEPTH_PERIOD_NS = 33_333_333
@@ -235,21 +244,83 @@ def write_with_mcap(workload: Workload, output: Path) -> dict[str, Any]:
     return {**throughput(len(workload.payloads), workload.payload_bytes, seconds), "file_bytes": output.stat().st_size}
 
 
+def write_with_foxglove(workload: Workload, output: Path) -> dict[str, Any]:
+    """Write the workload with foxglove-sdk's MCAP writer (what a user logging from Python would pick): the
+    recorder's chunk size and zstd, in a context of its own."""
+    context = foxglove.Context()
+    start = time.perf_counter()
+    writer = foxglove.open_mcap(output, allow_overwrite=True, context=context, writer_options=MCAPWriteOptions(
+        chunk_size=CHUNK_BYTES, compression=MCAPCompression.Zstd))
+    encoding, data = schema_record(workload.event_type, workload.encoding)
+    channel = foxglove.Channel(workload.topic, message_encoding=workload.encoding, context=context,
+                               schema=foxglove.Schema(name=workload.schema, encoding=encoding, data=data))
+    for payload, stamp in zip(workload.payloads, workload.stamps):
+        channel.log(payload, log_time=stamp)
+    writer.close()
+    seconds = time.perf_counter() - start
+    return {**throughput(len(workload.payloads), workload.payload_bytes, seconds), "file_bytes": output.stat().st_size}
+
+
+def count_over_zenoh(workload: Workload) -> dict[str, Any]:
+    """Publish the workload into a bare subscriber process that only counts (``eventlog.bench.bare_subscriber``):
+    seconds from the first sample until it has seen them all."""
+    endpoint = free_endpoint()
+    counter = subprocess.Popen([sys.executable, "-m", "eventlog.bench.bare_subscriber", endpoint,
+                                str(len(workload.payloads)), str(STOP_TIMEOUT_S)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert counter.stdout is not None and counter.stderr is not None  # PIPE
+    try:
+        counter.stderr.readline()  # subscribed
+        session = open_session([], [endpoint])
+        try:
+            publisher = EventPublisher(session)
+            wait_until_connected(session)
+            start = time.perf_counter()
+            for seq, payload in enumerate(workload.payloads):
+                publisher.publish_bytes(workload.topic, payload, workload.schema, workload.encoding, seq)
+            done = counter.stdout.readline()
+            seconds = time.perf_counter() - start
+            publisher.close()
+        finally:
+            session.close()
+        counter.wait(STOP_TIMEOUT_S)
+    finally:
+        if counter.poll() is None:
+            counter.kill()
+            counter.wait()
+    if counter.returncode != 0 or done.strip() != "done":
+        raise EventlogError(f"the bare subscriber failed: {counter.stderr.read().strip()}")
+    return throughput(len(workload.payloads), workload.payload_bytes, seconds)
+
+
 def best(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """The run with the highest throughput (the least disturbed by the rest of the machine)."""
     return max(runs, key=lambda r: r["messages_per_s"])
 
 
 def compare(workload: Workload, workdir: Path, repeat: int = 1) -> dict[str, Any]:
-    """Recorder and plain writer on one workload (best of ``repeat`` each), and their throughput ratio."""
+    """Recorder, plain and foxglove-sdk writers and a bare subscriber on one workload (best of ``repeat`` each), and
+    the recorder's throughput ratio to each."""
     recorded = best([record_over_zenoh(workload, workdir / f"{workload.name}-recorded-{i}.mcap")
                      for i in range(repeat)])
     written = best([write_with_mcap(workload, workdir / f"{workload.name}-mcap-{i}.mcap") for i in range(repeat)])
-    ratio = round(recorded["messages_per_s"] / written["messages_per_s"], 3)
-    return {"messages": len(workload.payloads), "payload_bytes": workload.payload_bytes,
-            "mean_message_bytes": round(workload.payload_bytes / len(workload.payloads), 1),
-            "recorder": recorded, "mcap_writer": written, "ratio": ratio, "goal": GOALS[workload.name],
-            "meets_goal": ratio >= GOALS[workload.name]}
+    foxglove_written = best([write_with_foxglove(workload, workdir / f"{workload.name}-foxglove-{i}.mcap")
+                             for i in range(repeat)])
+    counted = best([count_over_zenoh(workload) for _ in range(repeat)])
+    rate = recorded["messages_per_s"]
+    ratio = round(rate / written["messages_per_s"], 3)
+    result = {"messages": len(workload.payloads), "payload_bytes": workload.payload_bytes,
+              "mean_message_bytes": round(workload.payload_bytes / len(workload.payloads), 1),
+              "recorder": recorded, "mcap_writer": written, "foxglove_writer": foxglove_written,
+              "bare_subscriber": counted, "ratio": ratio, "goal": GOALS[workload.name],
+              "meets_goal": ratio >= GOALS[workload.name],
+              "ratio_to_foxglove_writer": round(rate / foxglove_written["messages_per_s"], 3),
+              "ratio_to_bare_subscriber": round(rate / counted["messages_per_s"], 3)}
+    if workload.name in BARE_SUBSCRIBER_GOALS:
+        goal = BARE_SUBSCRIBER_GOALS[workload.name]
+        result |= {"bare_subscriber_goal": goal,
+                   "meets_bare_subscriber_goal": result["ratio_to_bare_subscriber"] >= goal}
+    return result
 
 
 def protobuf_vs_json(protobuf: dict[str, Any], json: dict[str, Any]) -> dict[str, float]:
@@ -293,5 +364,6 @@ def run(small: int, frames: int, seed: int = 0, repeat: int = 1) -> dict[str, An
         modes = record_modes(small_events(small, seed), Path(tmp), repeat)
     for workload in (protobuf, json):
         results[workload.name]["codec_ms_per_frame"] = codec_ms(workload, repeat)
-    return {"seed": seed, "repeat": repeat, "results": results, "record_modes": modes,
+    return {"seed": seed, "repeat": repeat, "load_average_1min": round(os.getloadavg()[0], 2),
+            "results": results, "record_modes": modes,
             "protobuf_vs_json": protobuf_vs_json(results["depth_frames"], results["depth_frames_json"])}
