@@ -47,8 +47,13 @@ def throughput(messages: int, payload_bytes: int, seconds: float) -> dict[str, f
             "mb_per_s": round(payload_bytes / seconds / 1e6, 2)}
 
 
-def print_report(bench: str, results: dict[str, Any]) -> None:
-    """Print ``results`` as JSON under the bench name, the machine and the package versions."""
+def print_report(bench: str, results: dict[str, Any], baseline: dict[str, Any] | None = None) -> None:
+    """Print ``results`` as JSON under the bench name, the machine and the package versions, and with a
+    ``baseline`` report (``eventlog.bench.baseline``) its figures beside these."""
     report = {"bench": bench, "machine": machine(), "versions": versions(), **results}
+    if baseline is not None:
+        from eventlog.bench.baseline import beside
+
+        report["baseline"] = {"machine": baseline.get("machine"), "figures": beside(report, baseline)}
     sys.stdout.write(json.dumps(report, indent=2) + "\n")
     sys.stdout.flush()

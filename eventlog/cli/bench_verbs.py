@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -9,6 +10,8 @@ import typer
 from eventlog.cli.options import app, at_least
 
 Runs = Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")]
+Baseline = Annotated[Path | None, typer.Option(help="A previous report of this bench (JSON): its figures are printed "
+                                                    "beside today's with the ratio.")]
 
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks; each prints JSON with the machine and versions.")
 app.add_typer(bench_app, name="bench")
@@ -20,91 +23,112 @@ def bench_record(
     frames: Annotated[int, typer.Option(help="640x480 16-bit depth frames.")] = 150,
     repeat: Annotated[int, typer.Option(help="Runs of each side; the fastest counts.")] = 3,
     seed: Annotated[int, typer.Option(help="Seed of the synthetic payloads.")] = 0,
+    baseline: Baseline = None,
 ) -> None:
     """Recording throughput over zenoh loopback beside writing the same payloads with mcap.Writer, and with
     splitting and snapshot mode as ratios to plain recording."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.record import run
 
+    before = read_baseline(baseline, "record")
     for name, value in (("--small", small), ("--frames", frames), ("--repeat", repeat)):
         at_least(name, value, 1)
-    print_report("record", run(small, frames, seed, repeat))
+    print_report("record", run(small, frames, seed, repeat), before)
 
 
 @bench_app.command("replay")
-def bench_replay(runs: Runs = 3) -> None:
+def bench_replay(runs: Runs = 3, baseline: Baseline = None) -> None:
     """Replay speed of a teach and a laser recording through all consumers, and typed vs bare reading."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.replay import run
 
+    before = read_baseline(baseline, "replay")
     at_least("--runs", runs, 1)
-    print_report("replay", run(runs))
+    print_report("replay", run(runs), before)
 
 
 @bench_app.command("view")
-def bench_view(runs: Runs = 3) -> None:
+def bench_view(runs: Runs = 3, baseline: Baseline = None) -> None:
     """Seconds to convert a teach recording into a rerun .rrd, beside its replay time."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.view import run
 
+    before = read_baseline(baseline, "view")
     at_least("--runs", runs, 1)
-    print_report("view", run(runs))
+    print_report("view", run(runs), before)
 
 
 @bench_app.command("produce")
-def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorded over zenoh.")] = 50) -> None:
+def bench_produce(trials: Annotated[int, typer.Option(help="Teach trials recorded over zenoh.")] = 50,
+                  baseline: Baseline = None) -> None:
     """Simulated seconds per wall second of each scenario, the 50-trial teach recording, depth costs."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.produce import run
 
+    before = read_baseline(baseline, "produce")
     at_least("--trials", trials, 1)
-    print_report("produce", run(trials))
+    print_report("produce", run(trials), before)
 
 
 @bench_app.command("finddd")
-def bench_finddd(runs: Runs = 5) -> None:
+def bench_finddd(runs: Runs = 5, baseline: Baseline = None) -> None:
     """FINDDD descriptors: ms per dense 640x480 frame and per collar box."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.finddd import run
 
+    before = read_baseline(baseline, "finddd")
     at_least("--runs", runs, 1)
-    print_report("finddd", run(runs))
+    print_report("finddd", run(runs), before)
 
 
 @bench_app.command("sweep")
 def bench_sweep(
     tasks_per_worker: Annotated[int, typer.Option(help="Replay tasks per core in each measurement.")] = 2,
+    baseline: Baseline = None,
 ) -> None:
     """Batch replay on a Dask LocalCluster and on the process pool: tasks/s, speed-up 1 -> N workers, overhead."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.sweep import run
 
+    before = read_baseline(baseline, "sweep")
     at_least("--tasks-per-worker", tasks_per_worker, 1)
-    print_report("sweep", run(tasks_per_worker))
+    print_report("sweep", run(tasks_per_worker), before)
 
 
 @bench_app.command("soak")
 def bench_soak(
     minutes: Annotated[float, typer.Option(help="Minutes to record (the goal run is 10).")] = 10.0,
     seed: Annotated[int, typer.Option(help="Seed of the synthetic sensor events.")] = 0,
+    baseline: Baseline = None,
 ) -> None:
     """The sensor set at real rates into a recorder process: drops, memory over time, write latency."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.soak import run
 
-    print_report("soak", run(minutes, seed))
+    before = read_baseline(baseline, "soak")
+    print_report("soak", run(minutes, seed), before)
 
 
 @bench_app.command("all")
 def bench_all(
     soak_minutes: Annotated[float, typer.Option(help="Minutes of the soak in this run.")] = 0.5,
+    baseline: Baseline = None,
 ) -> None:
     """Every registered bench, each in a process of its own with its defaults (a short soak), in one JSON."""
     from eventlog.bench import print_report
+    from eventlog.bench.baseline import read_baseline
     from eventlog.bench.suite import run_all
 
+    before = read_baseline(baseline, "all")
     names = [c.name or getattr(c.callback, "__name__", "") for c in bench_app.registered_commands if c.name != "all"]
     report = run_all(names, {"soak": ["--minutes", str(soak_minutes)]})
-    print_report("all", report)
+    print_report("all", report, before)
     if report["failed"]:
         raise typer.Exit(1)
