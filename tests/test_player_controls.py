@@ -100,3 +100,12 @@ def test_a_remap_that_makes_two_topics_one_is_refused(cli, endpoint: str, tmp_pa
                                            ("eventlog/laser/other", laser(0, START_NS))])
     error = cli("play", log, "--remap", f"eventlog/laser/other:{topics.LASER_SAMPLE}").one_line_error()
     assert error == f"eventlog: --remap makes eventlog/laser/other and {topics.LASER_SAMPLE} both {topics.LASER_SAMPLE}"
+
+
+def test_play_warns_of_a_topic_the_log_lacks(bus, cli, endpoint: str, log: Path) -> None:
+    listener, _ = bus
+    received = Received(listener)
+    result = cli("play", log, "--rate", "0", "--topics", "eventlog/nosuch", "--topics", topics.LASER_SAMPLE,
+                 "--connect", endpoint).ok()
+    assert f"warning: {log} has no topic eventlog/nosuch" in " ".join(result.stderr.split())
+    assert len(received.wait(100)) == 100
