@@ -106,13 +106,13 @@ def _along(points: np.ndarray, progress: np.ndarray) -> np.ndarray:
 
 def plan_drag(
     rng: np.random.Generator, user: DragUser, spec: ObjectSpec, position: np.ndarray, yaw: float,
-    ptu_origin: np.ndarray, ptu_rotation: np.ndarray, start: float, path: tuple[Vec3, ...] | None = None,
+    ptu_origin: np.ndarray, ptu_rotation: np.ndarray, start: float, strategy: tuple[Vec3, ...] | None = None,
 ) -> DragPlan:
-    """The beam over a trial: approach S, settle, press, drag S..E (``path``, by default the object's
-    planned one), settle, release, settle."""
-    planned = np.asarray(spec.drag_path if path is None else path, dtype=float)
+    """The beam over a trial: approach S, settle, press, drag S..E (``strategy``'s points, by default the
+    object's planned path), settle, release, settle."""
+    planned = np.asarray(spec.drag_path if strategy is None else strategy, dtype=float)
     middle = planned.mean(axis=0)
-    path = object_to_world(tuple(map(tuple, middle + user.path_scale * (planned - middle))), position, yaw)
+    path = object_to_world(middle + user.path_scale * (planned - middle), position, yaw)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     drag = max(MIN_DRAG_TIME, length / (DRAG_SPEED * user.speed))
     rest = (path[0] + np.array([0.0, 0.0, -0.5 * spec.size[2]])
