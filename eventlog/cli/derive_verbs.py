@@ -12,6 +12,7 @@ from rich.table import Table
 
 from eventlog.cli.console import err, out
 from eventlog.cli.options import (
+    CONNECT_TIMEOUT_S,
     ConfigFile,
     Connect,
     ConsumersOpt,
@@ -21,7 +22,6 @@ from eventlog.cli.options import (
     SetOpt,
     app,
     at_least,
-    open_peer,
     port_number,
     session_args,
     stop_after,
@@ -29,6 +29,8 @@ from eventlog.cli.options import (
 from eventlog.errors import EventlogError
 
 if TYPE_CHECKING:
+    import zenoh
+
     from eventlog.runtime.batch import ReplayTask, TaskOutcome
     from eventlog.runtime.consumer_specs import ConsumerSpec
 
@@ -223,7 +225,11 @@ def view(
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output.")] = False,
     live: Annotated[bool, typer.Option("--live", help="Watch the zenoh bus instead of files (a spawned viewer "
                                           "unless -o, --connect-viewer or --serve).")] = False,
+    listen: Listen = None,
     connect: Connect = None,
+    mode: Mode = None,
+    config: ConfigFile = None,
+    multicast_scouting: Multicast = False,
     connect_viewer: Annotated[str | None, typer.Option("--connect-viewer", help="With --live: stream to the "
                                                           "viewer at this URL (rerun+http://HOST:9876/proxy).")] = None,
     serve: Annotated[bool, typer.Option("--serve", help="With --live: serve the stream over gRPC for viewers "
@@ -237,8 +243,9 @@ def view(
     from eventlog.view import command
 
     if not live:
-        if connect or connect_viewer or serve or duration is not None:
-            raise EventlogError("--connect, --connect-viewer, --serve and --duration go with --live")
+        if listen or connect or mode or config or connect_viewer or serve or duration is not None:
+            raise EventlogError("--listen, --connect, --mode, --config, --connect-viewer, --serve and --duration "
+                                "go with --live")
         if not files:
             raise EventlogError("give the files to view, or --live to watch the bus")
         command.view(files, output, topics, spawn=spawn, force=force)
@@ -249,7 +256,7 @@ def view(
         raise EventlogError("--live spawns a viewer unless -o, --connect-viewer or --serve; drop --spawn")
     port_number("--serve-port", serve_port)
     stop = stop_after(duration)
-    session = open_peer([], connect, listens=False, must_connect=True)
+    session = watching_session(listen, connect, mode, config, multicast_scouting)
     try:
         command.view_live(session, stop, topics, output=output, connect_viewer=connect_viewer,
                           serve=(serve_host, serve_port) if serve else None, force=force)
@@ -259,7 +266,11 @@ def view(
 
 @app.command()
 def bridge(
+    listen: Listen = None,
     connect: Connect = None,
+    mode: Mode = None,
+    config: ConfigFile = None,
+    multicast_scouting: Multicast = False,
     host: Annotated[str, typer.Option("--host", help="Address the WebSocket server listens on (loopback unless "
                                          "told).")] = "127.0.0.1",
     port: Annotated[int, typer.Option("--port", help="WebSocket port Foxglove connects to.")] = 8765,
@@ -272,13 +283,21 @@ def bridge(
 
     port_number("--port", port)
     stop = stop_after(duration)
-    session = open_peer([], connect, listens=False, must_connect=True)
+    session = watching_session(listen, connect, mode, config, multicast_scouting)
     try:
         server = Bridge(session, host, port, topics or None)
         stats = server.serve(stop, lambda: err.print(f"Foxglove bridge on ws://{host}:{server.port} (Ctrl-C to stop)"))
     finally:
         session.close()
     out.print(f"republished {sum(stats.messages.values())} messages on {len(stats.messages)} topics")
+
+
+def watching_session(listen: list[str] | None, connect: list[str] | None, mode: str | None, config: Path | None,
+                     multicast_scouting: bool) -> zenoh.Session:
+    """The session of a verb that watches the bus (``view --live``, ``bridge``): connecting to the recorder's
+    endpoint unless told, a one-line error when nothing answers there."""
+    return session_args(listen, connect, mode, config, multicast_scouting).open(
+        listens=False, connect_timeout_s=CONNECT_TIMEOUT_S)
 
 
 def print_diff(report: dict) -> None:

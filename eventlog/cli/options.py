@@ -16,8 +16,6 @@ from eventlog.errors import EventlogError
 from eventlog.files.chunks import DEFAULT_CHUNK_LIMIT_MB, set_chunk_limit
 
 if TYPE_CHECKING:
-    import zenoh
-
     from eventlog.bus.session import ZenohArgs
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -82,14 +80,6 @@ def session_args(listen: list[str] | None, connect: list[str] | None, mode: str 
     if warning:
         err.print(f"eventlog: warning: {warning}")
     return args
-
-
-def open_peer(listen: list[str] | None, connect: list[str] | None, *, listens: bool,
-              must_connect: bool = False) -> zenoh.Session:
-    """The verb's zenoh peer: where told, else listening (``record``) or connecting (``play``, ``run``)
-    on the default loopback endpoint. ``must_connect``: a one-line error when nothing answers on ``connect``."""
-    return session_args(listen, connect).open(listens=listens,
-                                            connect_timeout_s=CONNECT_TIMEOUT_S if must_connect else None)
 
 
 def at_least(name: str, value: float, minimum: float) -> None:
