@@ -70,6 +70,7 @@ def test_pause_step_seek_rate_and_resume_over_zenoh_queries(bus, log: Path) -> N
     finally:
         player.stop_event.set()
         thread.join()
+    received.wait(12)
     assert _seqs(received) == [0, 1, *range(90, 100)]
 
 
