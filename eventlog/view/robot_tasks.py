@@ -28,13 +28,15 @@ def gripper_series(robot: str, unit: str, name: str) -> str:
 @shows(JointTrajectory.__schema__)
 def joint_trajectory(scene: Scene, message: LogMessage, event: JointTrajectory) -> None:
     """A planned motion: for a robot we can rebuild, the path its hand will follow, drawn from the motion's start;
-    and a line in the robot's log."""
-    duration = event.points[-1].time_from_start_ns / 1e9 if event.points else 0.0
+    and a line in the robot's log (except for the stream of one-point ``follow`` set-points of teleoperation)."""
+    if len(event.points) < 2:
+        return
+    duration = event.points[-1].time_from_start_ns / 1e9
     scene.log(robot_log(event.robot), rr.TextLog(
         f"trial {event.trial}: {event.purpose} trajectory, {len(event.points)} points over {duration:.2f} s"
         f"{' (guarded)' if event.guarded else ''}"))
     body = scene.state(RobotState).body(scene, event.robot)
-    if body is None or not event.points:
+    if body is None:
         return
     if any(len(p.positions) != len(event.joint_names) for p in event.points):
         raise ValueError(f"{len(event.joint_names)} joint names but points of other lengths")
