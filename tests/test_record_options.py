@@ -166,3 +166,19 @@ def test_killing_the_recorder_mid_split_leaves_every_earlier_file_whole(tmp_path
         kept += sequences(path)[topics.LASER_SAMPLE]
     kept += sequences(files[-1], partial=True).get(topics.LASER_SAMPLE, [])
     assert kept == list(range(len(kept))) and len(kept) >= 1400
+
+
+def test_ctrl_backslash_writes_a_snapshot_and_sigterm_ends_cleanly(tmp_path: Path) -> None:
+    output = tmp_path / "q.mcap"
+    recorder, endpoint = start_recorder(output, "--snapshot", "30")
+    with publisher_to(endpoint) as (_, publisher):
+        for seq in range(50):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 1_000_000))
+        time.sleep(0.5)
+        recorder.send_signal(signal.SIGQUIT)
+        said = recorder.stderr.readline()
+        code, out, err = stop_recorder(recorder, signal.SIGTERM)
+    assert said.startswith(f"snapshot: 50 messages into {tmp_path / 'q_0.mcap'}"), said + err
+    assert code == 0 and not output.exists(), err
+    assert sequences(tmp_path / "q_0.mcap")[topics.LASER_SAMPLE] == list(range(50))
+    assert f"files: {tmp_path / 'q_0.mcap'}" in " ".join(out.split())
