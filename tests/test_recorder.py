@@ -241,3 +241,20 @@ def test_topics_past_the_channel_cap_are_refused_counted_and_recording_goes_on(b
     assert sorted(stats) == ["eventlog/many/0", "eventlog/many/1", "eventlog/many/2"]
     assert stats["eventlog/many/0"].messages == 4 and recorder.refused["channels"] == 3
     assert _metadata(tmp_path / "log.mcap")["recorder"]["refused_channels"] == "3"
+
+
+def test_a_flood_from_a_plain_dropping_publisher_counts_every_loss_once(bus, tmp_path: Path) -> None:
+    listener, connector = bus
+    count = 20_000
+    recorder = Recorder(listener, tmp_path / "flood.mcap", queue_bytes=20_000)
+    publisher = connector.declare_publisher(topics.LASER_SAMPLE, congestion_control=zenoh.CongestionControl.DROP)
+    wait_until_connected(connector)
+    encoding = zenoh.Encoding.APPLICATION_JSON.with_schema(LaserSample.__schema__)
+    for seq in range(count):
+        publisher.put(encode(laser(seq, START_NS + seq * 1000)), encoding=encoding)
+    connector.put(f"{LAST_SEQ_ROOT}/{topics.LASER_SAMPLE}", str(count - 1).encode())  # the end-of-stream record
+    time.sleep(1.0)
+    publisher.undeclare()
+    s = recorder.stop()[topics.LASER_SAMPLE]
+    assert s.dropped > 0 and s.tail_known and s.restarts == 0
+    assert s.messages + s.dropped + s.gaps == count, s
