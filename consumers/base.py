@@ -60,6 +60,12 @@ class Consumer(ABC):
         """The next header on an output topic: its own sequence, the stamp of the causing event."""
         return self._stamper.header(topic, stamp_ns, frame_id)
 
+    @classmethod
+    def check_file(cls, param: str, data: bytes) -> None:
+        """Refuse the contents of file parameter ``param`` with a ValueError when they cannot be what it names
+        (checked when the shell reads the file, before any event); the default takes any bytes."""
+        return None
+
     @abstractmethod
     def on_event(self, topic: str, event: Event) -> Iterable[Output]:
         """Take one input event; return the events it derives (possibly none)."""

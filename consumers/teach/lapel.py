@@ -37,6 +37,11 @@ class LapelScorer(TeachConsumer):
     Params = LapelParams
     params: LapelParams
     file_params = ("model",)
+
+    @classmethod
+    def check_file(cls, param: str, data: bytes) -> None:
+        """The model file must be a lapel model."""
+        decode_lapel_model(data)
     inputs = (topics.TRIAL, topics.KINECT_CALIBRATION, topics.KINECT_DEPTH, topics.COLLAR_BOX)
     outputs = {LAPEL_SCORES: LapelScores}
 

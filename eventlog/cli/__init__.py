@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import sys
 
+from typer.exceptions import TyperException
+
 from eventlog.quiet_import import quiet_on_import
 
 # pybullet prints its build time when first imported; whichever verb imports it, it loads quietly, so that
@@ -30,13 +32,22 @@ __all__ = ["app", "main"]
 def main() -> None:
     """Entry point: run the app, turning every error into one line on stderr."""
     try:
-        app()
+        code = app(standalone_mode=False)
     except EventlogError as e:
         fail(str(e), 2)
+    except TyperException as e:  # a usage error (missing argument, unknown option, a value of the wrong type)
+        if type(e).__name__ == "NoArgsIsHelpError":  # a bare group: its help, as before
+            e.show()  # type: ignore[attr-defined]
+            sys.exit(e.exit_code)
+        ctx = getattr(e, "ctx", None)
+        where = f" (see {ctx.command_path} --help)" if ctx is not None else ""
+        fail(f"{e.format_message()}{where}", 2)
     except Exception as e:  # the last line of defence: users never see a traceback
         if os.environ.get("EVENTLOG_DEBUG"):
             raise
         fail(f"internal error: {type(e).__name__}: {e} (EVENTLOG_DEBUG=1 shows the traceback)", 1)
+    if isinstance(code, int) and code:
+        sys.exit(code)
 
 
 def fail(message: str, code: int) -> None:

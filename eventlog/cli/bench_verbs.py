@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from eventlog.cli.options import app, at_least
+from eventlog.cli.options import app, at_least, within
 
 Runs = Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")]
 Baseline = Annotated[Path | None, typer.Option(help="A previous report of this bench (JSON): its figures are printed "
@@ -112,6 +112,7 @@ def bench_soak(
     from eventlog.bench.baseline import read_baseline
     from eventlog.bench.soak import run
 
+    within("--minutes", minutes, 0.0, 24 * 60.0, low_open=True, limit="a day")
     before = read_baseline(baseline, "soak")
     print_report("soak", run(minutes, seed), before)
 

@@ -22,6 +22,7 @@ from eventlog.cli.options import (
     SetOpt,
     app,
     at_least,
+    consumer_names,
     port_number,
     session_args,
     stop_after,
@@ -117,7 +118,7 @@ def sweep(
 def _specs(topics: set[str], consumers: str | None, settings: list[str]) -> tuple[ConsumerSpec, ...]:
     from eventlog.runtime.consumer_specs import parse_settings, specs_for
 
-    return tuple(specs_for(consumers.split(",") if consumers else None, parse_settings(settings), topics))
+    return tuple(specs_for(consumer_names(consumers), parse_settings(settings), topics))
 
 
 def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool,
@@ -163,7 +164,7 @@ def run(
     from eventlog.runtime.consumer_specs import all_consumers, parse_settings, specs_for
     from eventlog.runtime.live import run_live
 
-    specs = specs_for(consumers.split(",") if consumers else sorted(all_consumers()), parse_settings(settings or []))
+    specs = specs_for(consumer_names(consumers) or sorted(all_consumers()), parse_settings(settings or []))
     stop = stop_after(duration)
     session = session_args(listen, connect, mode, config, multicast_scouting).open(listens=False)
     err.print(f"running {', '.join(s.cls.name for s in specs)} (Ctrl-C to stop)")

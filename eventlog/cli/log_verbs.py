@@ -25,9 +25,13 @@ from eventlog.cli.options import (
     session_args,
     stop_after,
     stop_on_signals,
+    within,
 )
 from eventlog.errors import EventlogError
 from eventlog.files.writer import CHUNK_BYTES
+
+MIN_RATE, MAX_RATE = 1e-3, 1e6
+"""The range of ``play --rate`` besides 0 (as fast as possible)."""
 
 if TYPE_CHECKING:
     from eventlog.bus.recorder import Recorder
@@ -187,6 +191,8 @@ def play(
     from eventlog.files.reader import LogReader
 
     at_least("--rate", finite("--rate", rate), 0)
+    if rate != 0:  # 0: as fast as possible
+        within("--rate", rate, MIN_RATE, MAX_RATE, limit="a speed factor between 1/1000 and a million")
     at_least("--start", finite("--start", start), 0)
     at_least("--delay", finite("--delay", delay), 0)
     at_least("--clock", finite("--clock", clock), 0)
@@ -197,7 +203,13 @@ def play(
     zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
     stop = stop_on_signals()
     with LogReader(file) as reader:  # a bad file or remap is refused before the bus is tried
-        check_remap(options.remap or {}, sorted({c.topic for c in reader.contents.channels.values()}))
+        logged = sorted({c.topic for c in reader.contents.channels.values()})
+        check_remap(options.remap or {}, logged)
+        span_s = (reader.contents.statistics.message_end_time - reader.contents.statistics.message_start_time) / 1e9
+    if start > span_s:
+        raise EventlogError(f"--start {start:g} s is past the end of {file} ({span_s:g} s long)")
+    if topics and not set(topics) & set(logged):
+        raise EventlogError(f"{file} has none of the topics {', '.join(topics)} (eventlog info lists its topics)")
     session = zenoh_args.open(listens=False, connect_timeout_s=CONNECT_TIMEOUT_S)
     try:
         player = Player(file, session, options, stop=stop, on_warning=lambda m: err.print(f"warning: {m}"))

@@ -97,15 +97,41 @@ def stop_on_signals() -> threading.Event:
 
 
 def stop_after(duration: float | None) -> threading.Event:
-    """``stop_on_signals``, also set after ``duration`` seconds when one is given (finite, >= 0)."""
+    """``stop_on_signals``, also set after ``duration`` seconds when one is given (> 0, at most MAX_DURATION_S)."""
     stop = stop_on_signals()
     if duration is not None:
-        finite("--duration", duration)
-        at_least("--duration", duration, 0)
+        within("--duration", duration, 0.0, MAX_DURATION_S, low_open=True, unit=" s")
         timer = threading.Timer(duration, stop.set)
         timer.daemon = True
         timer.start()
     return stop
+
+
+MAX_DURATION_S = 1e9
+"""The longest --duration (some 31 years): a timer beyond this overflows the clock."""
+
+
+def within(name: str, value: float, low: float, high: float, *, low_open: bool = False, unit: str = "",
+           limit: str = "") -> float:
+    """The one range check of numeric options: refuse NaN, infinities and values outside [low, high] (``low``
+    excluded with ``low_open``) with a one-line error; ``limit`` says why ``high`` is where it is. The value."""
+    finite(name, value)
+    if value < low or (low_open and value == low):
+        raise EventlogError(f"{name} must be {'>' if low_open else '>='} {low:g}{unit}, not {value:g}{unit}")
+    if value > high:
+        why = f" ({limit})" if limit else ""
+        raise EventlogError(f"{name} must be at most {high:g}{unit}{why}, not {value:g}{unit}")
+    return value
+
+
+def consumer_names(text: str | None) -> list[str] | None:
+    """The names of ``--consumers a,b``; None (all) when the option is not given, an error when it names none."""
+    if text is None:
+        return None
+    names = [n.strip() for n in text.split(",")]
+    if not all(names):
+        raise EventlogError(f"--consumers {text!r} has an empty consumer name (leave the option out for all)")
+    return names
 
 
 def finite(name: str, value: float) -> float:

@@ -133,6 +133,11 @@ def _spec(cls: type[Consumer], overrides: dict[str, object]) -> ConsumerSpec:
     except msgspec.ValidationError as e:
         raise EventlogError(f"consumer {cls.name}: bad parameter: {e}") from None
     files = {name: _read_param_file(cls.name, name, getattr(params, name)) for name in cls.file_params}
+    for name, data in files.items():
+        try:
+            cls.check_file(name, data)
+        except ValueError as e:
+            raise EventlogError(f"consumer {cls.name}: {name} file {getattr(params, name)}: {e}") from None
     return ConsumerSpec(cls, params, files)
 
 

@@ -33,6 +33,8 @@ from producers.sync import RobotSync
 from schemas import Event, GraspPoint, TrialStart, topics
 
 SCENARIOS = ("teach", "laser")
+MAX_SIMULATED = 10_000
+"""The most trials or users one scenario simulates."""
 FIELDS = {"teach": ("trials", "buttons", "frames_per_trial"), "laser": ("users",)}
 """The arguments each scenario takes (the laser scenario runs every object A-L, so no trial count)."""
 ROBOT_LOOPS = {"laser": ("laser.planner", topics.MOBILE_JOINTS, topics.LASER_RESULT),
@@ -78,6 +80,10 @@ class ScenarioArgs:
             raise EventlogError(f"--buttons must be 1 or 2, not {self.buttons}")
         if self.users < 0:
             raise EventlogError(f"--users must be >= 0, not {self.users}")
+        for name, value in (("--trials", self.trials), ("--users", self.users)):
+            if value > MAX_SIMULATED:
+                raise EventlogError(f"{name} must be at most {MAX_SIMULATED} (a resource limit: each is simulated "
+                                    f"in full), not {value}")
         if not 0 <= self.start_ns < utc_ns(LATEST_START):
             raise EventlogError(f"--start-time must be from 1970-01-01 to {LATEST_START:%Y-%m-%d} UTC, "
                                 f"not {self.start_ns} ns")

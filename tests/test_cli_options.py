@@ -1,0 +1,63 @@
+"""Every option validated (issue 17): each bad value is one ``eventlog: ...`` line and exit 2, before any
+bus is opened or any work is done; usage errors are one line too, not a box."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.log_support import stream, write_log
+
+REC, OUT, NOT_A_MODEL = "<recording>", "<output>", "<not a model>"
+CASES = [
+    (["record", "-o", OUT, "--duration", "inf"], "--duration must be"),
+    (["record", "-o", OUT, "--duration", "1e300"], "--duration must be at most"),
+    (["record", "-o", OUT, "--duration", "-1"], "--duration must be > 0"),
+    (["record", "-o", OUT, "--duration", "nan"], "--duration must be a finite number"),
+    (["record", "-o", OUT, "--duration", "0"], "--duration must be > 0"),
+    (["run", "--duration", "nan"], "--duration must be a finite number"),
+    (["play", REC, "--rate", "nan"], "--rate must be a finite number"),
+    (["play", REC, "--rate", "inf"], "--rate must be a finite number"),
+    (["play", REC, "--rate", "1e-300"], "--rate must be >= 0.001"),
+    (["play", REC, "--start", "nan"], "--start must be a finite number"),
+    (["play", REC, "--start", "inf"], "--start must be a finite number"),
+    (["play", REC, "--start", "1e300"], "is past the end of"),
+    (["play", REC, "--topics", "nosuch"], "has none of the topics nosuch"),
+    (["record", "-o", OUT, "--scenario", "teach", "--trials", str(10**12)], "--trials must be at most 10000"),
+    (["record", "-o", OUT, "--scenario", "laser", "--users", str(10**8)], "--users must be at most 10000"),
+    (["bench", "soak", "--minutes", "nan"], "--minutes must be a finite number"),
+    (["bench", "soak", "--minutes", "0"], "--minutes must be > 0"),
+    (["record", "-o", OUT, "--listen", "bogus"], "bogus"),
+    (["record", "-o", OUT, "bad//key"], "invalid key expression 'bad//key'"),
+    (["record", "-o", OUT, ""], "invalid key expression ''"),
+    (["replay", REC, "-o", OUT, "--consumers", "teach.lapel", "--set", f"teach.lapel.model={NOT_A_MODEL}"],
+     "consumer teach.lapel: model file"),
+    (["replay", REC, "-o", OUT, "--consumers", ""], "--consumers '' has an empty consumer name"),
+    (["run", "--consumers", ""], "--consumers '' has an empty consumer name"),
+    (["run", "--consumers", "laser.drag,"], "has an empty consumer name"),
+    (["info"], "Missing argument"),
+    (["info", "--bogus", REC], "No such option: --bogus"),
+    (["record", "--duration", "abc"], "Invalid value for '--duration'"),
+]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    root = tmp_path_factory.mktemp("options")
+    not_a_model = root / "passwd"
+    not_a_model.write_text("root:x:0:0:root:/root:/bin/bash\n")
+    return {REC: str(write_log(root / "log.mcap", stream(30, 10_000_000))), OUT: str(root / "out.mcap"),
+            NOT_A_MODEL: str(not_a_model)}
+
+
+@pytest.mark.parametrize(("args", "message"), CASES, ids=[" ".join(a) or "''" for a, _ in CASES])
+def test_a_bad_option_is_one_line_and_exit_2(cli, files: dict[str, str], args: list[str], message: str) -> None:
+    args = [a.replace(key, value) if key in a else a for a in args for key, value in [_key(a, files)]]
+    error = cli(*args).one_line_error()
+    assert message in error
+    assert not Path(files[OUT]).exists()
+
+
+def _key(arg: str, files: dict[str, str]) -> tuple[str, str]:
+    return next(((k, v) for k, v in files.items() if k in arg), ("\0", ""))
