@@ -258,3 +258,21 @@ def test_a_flood_from_a_plain_dropping_publisher_counts_every_loss_once(bus, tmp
     s = recorder.stop()[topics.LASER_SAMPLE]
     assert s.dropped > 0 and s.tail_known and s.restarts == 0
     assert s.messages + s.dropped + s.gaps == count, s
+
+
+def test_foreign_schemas_past_the_cap_are_refused_counted_and_recording_goes_on(bus, tmp_path: Path) -> None:
+    listener, connector = bus
+    recorder = Recorder(listener, tmp_path / "schemas.mcap", ["**"], max_schemas=2)
+    wait_until_connected(connector)
+    for i in range(4):
+        for _ in range(2):
+            connector.put(f"foreign/{i}", b"{}", encoding=zenoh.Encoding.APPLICATION_JSON.with_schema(f"x.Type{i}"))
+    deadline = time.monotonic() + 10
+    while recorder.taken < 8:
+        assert time.monotonic() < deadline, recorder.taken
+        time.sleep(0.01)
+    stats = recorder.stop()
+    assert recorder.refused["schemas"] == 4
+    assert {t: s.messages for t, s in stats.items()} == {"foreign/0": 2, "foreign/1": 2, "foreign/2": 0, "foreign/3": 0}
+    with LogReader(tmp_path / "schemas.mcap") as reader:
+        assert sorted(s.name for s in reader.contents.schemas.values()) == ["x.Type0", "x.Type1"]
