@@ -5,10 +5,14 @@ many times faster than real (simulated) time the whole consumer graph runs, and 
 typed reader goes compared with iterating the same file with ``mcap`` alone. Each is measured
 again on a copy of the recording all in JSON (``<scenario>_json``): ``protobuf_vs_json`` gives
 the file size, replay and read speed of Foxglove's types in protobuf against the JSON they replace.
+``replay_peak_rss_mb`` is the peak resident memory of an ``eventlog replay`` process of the file (issue 18.2: a
+streamed replay's stays flat in the file's length).
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -16,6 +20,8 @@ from typing import Any
 
 from mcap.reader import make_reader
 
+from eventlog.bench.record import recorder_command
+from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON
 from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
@@ -39,6 +45,20 @@ def _best_of(runs: int, work) -> float:
         work()
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def replay_peak_rss_mb(recording: Path, output: Path) -> float:
+    """Peak resident memory (MB) of an ``eventlog replay`` process replaying ``recording`` through all consumers."""
+    replay = subprocess.Popen(recorder_command("replay", recording, "-o", output, "--force"),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(replay.pid, 0)
+    replay.returncode = os.waitstatus_to_exitcode(status)
+    assert replay.stderr is not None  # PIPE
+    error = replay.stderr.read().decode(errors="replace").strip()
+    replay.stderr.close()
+    if replay.returncode != 0:
+        raise EventlogError(f"eventlog replay {recording} failed: {error}")
+    return round(usage.ru_maxrss / 1024, 1)  # KiB on Linux
 
 
 def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
@@ -79,6 +99,7 @@ def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
         "replay_events_per_s": round(counts["events_in"] / replay_s, 1),
         "simulated_s": round(simulated_s, 3),
         "x_real_time": round(simulated_s / replay_s, 1),
+        "replay_peak_rss_mb": replay_peak_rss_mb(recording, workdir / "results-rss.mcap"),
         "typed_read_s": round(typed_s, 4),
         "bare_mcap_read_s": round(bare_s, 4),
         "typed_vs_bare_ratio": round(bare_s / typed_s, 3),
