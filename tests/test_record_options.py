@@ -96,6 +96,7 @@ def test_regex_and_exclude_pick_the_topics(bus, cli, tmp_path: Path) -> None:
 def test_a_snapshot_writes_the_last_seconds_on_a_zenoh_query_and_refuses_an_empty_buffer(bus, tmp_path: Path) -> None:
     listener, connector = bus
     recorder = Recorder(listener, tmp_path / "snap.mcap", plan=FilePlan(snapshot_s=0.4))
+    wait_until_connected(connector)  # the recorder's queryable is declared before its subscribers
     assert _query(connector, "snapshot") == (False, {"error": "the snapshot buffer is empty: nothing received "
                                                                "in the last 0.4 s"})
     _publish(bus, recorder, 10)

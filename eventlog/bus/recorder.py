@@ -134,6 +134,8 @@ class Recorder:
         self._session_metadata = session_metadata(scenario or "recording", seed, extra)
         self._paused = start_paused
         self._ring: deque[_Sample] = deque()
+        """Snapshot mode: the samples of the last ``snapshot_s`` seconds, at most ``queue_bytes`` of payload."""
+        self._ring_bytes = 0
         self._snapshot_wanted = threading.Event()
         self._snapshot_done = threading.Condition()
         self._snapshot_result: dict[str, object] | None = None
@@ -280,6 +282,7 @@ class Recorder:
             for sample in self._ring:
                 self._write(sample)
             self._ring.clear()
+            self._ring_bytes = 0
             self._finish_file(final=False)
             with self._lock:
                 merge_stats(self._closed_stats, self.stats)
@@ -295,9 +298,16 @@ class Recorder:
         when the current one is full."""
         if self.plan.snapshot_s is not None:
             self._ring.append(sample)
+            self._ring_bytes += len(sample.payload)
             horizon = sample.received_ns - int(self.plan.snapshot_s * 1e9)
-            while self._ring and self._ring[0].received_ns < horizon:
-                self._ring.popleft()
+            while self._ring and (self._ring[0].received_ns < horizon or self._ring_bytes > self._queue_bytes):
+                old = self._ring.popleft()
+                self._ring_bytes -= len(old.payload)
+                if old.received_ns >= horizon:  # inside the window but past the memory bound: lost, counted
+                    with self._lock:
+                        stats = self._stats(old.key)
+                    if stats is not None:
+                        stats.dropped += 1
             return
         assert self._writer is not None
         data_bytes = self._writer.size_bound(len(sample.payload)) - self._writer.reserve
