@@ -11,7 +11,7 @@ from rerun.chunk import ChunkStore, RrdReader
 
 from eventlog.errors import EventlogError
 from eventlog.files.writer import LogWriter
-from eventlog.view import convert, kinect
+from eventlog.view import convert, kinect, room
 from eventlog.view.blueprint import eye, plot_name
 from eventlog.view.laser import inlier_mask
 from schemas import RawImage, topics
@@ -262,3 +262,10 @@ def test_plot_titles_carry_their_units() -> None:
 def test_the_camera_frames_the_focus_points() -> None:
     assert eye([]) is None
     assert eye([(0.0, 0.0, 1.2), (0.4, 0.0, 0.2)]) is not None
+
+
+def test_the_trials_room_has_its_table(store: ChunkStore) -> None:
+    """The synthetic session's trials say "teach": its table stands from the first frame (static)."""
+    tables = store.reader(index=None, contents="/world/room/table").to_arrow_table()
+    (half_sizes,) = tables.column("/world/room/table:Boxes3D:half_sizes").to_pylist()
+    assert np.allclose(half_sizes, [[0.7, 0.5, (0.22 - room.TOP_GAP_M) / 2]])

@@ -8,6 +8,7 @@ from mcap.records import Metadata
 from eventlog.cli.console import human_bytes
 from eventlog.files.reader import LogMessage
 from eventlog.view.registry import shows
+from eventlog.view.room import furnish
 from eventlog.view.scene import LOG, REPORTS, Scene, entity_path
 from schemas import InvalidMessage, TrialStart
 
@@ -51,7 +52,8 @@ def note(scene: Scene, text: str, *, warn: bool = False) -> None:
 
 @shows(TrialStart.__schema__)
 def trial_start(scene: Scene, message: LogMessage, event: TrialStart) -> None:
-    """A trial opens: its scenario and set-up."""
+    """A trial opens: its scenario and set-up; the room gets the scenario's table."""
+    furnish(scene, event.scenario)
     setup = (f"{event.buttons} button(s)" if event.scenario == "teach"
              else f"object {event.object_id}, {event.drag_mode or '?'} drag")
     scene.log(TRIAL_LOG, rr.TextLog(f"trial {event.trial} ({event.scenario}): {setup}", level=rr.TextLogLevel.INFO))
