@@ -11,7 +11,7 @@ from eventlog.bench.record import HEIGHT, WIDTH, depth_frames, depth_surface, ki
 
 
 def test_bench_record_prints_json_with_the_machine_versions_and_both_workloads(cli) -> None:
-    report = json.loads(cli("bench", "record", "--small", "300", "--frames", "3", "--repeat", "1").ok().stdout)
+    report = json.loads(cli("bench", "record", "--small", "300", "--frames", "3", "--runs", "1").ok().stdout)
     assert report["bench"] == "record"
     modes = report["record_modes"]
     assert all(modes[m]["recorded_messages"] == 300 for m in ("plain", "split", "snapshot"))

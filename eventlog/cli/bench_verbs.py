@@ -10,6 +10,13 @@ import typer
 from eventlog.cli.options import app, at_least, within
 
 Runs = Annotated[int, typer.Option(help="Runs of each measurement; the fastest counts.")]
+MAX_RUNS = 100
+"""The most runs of one measurement (each repeats all of it)."""
+
+
+def counted_runs(runs: int) -> int:
+    """``--runs``, checked to be 1 .. MAX_RUNS."""
+    return int(within("--runs", runs, 1, MAX_RUNS, limit="each run repeats the whole measurement"))
 Baseline = Annotated[Path | None, typer.Option(help="A previous report of this bench (JSON): its figures are printed "
                                                     "beside today's with the ratio.")]
 
@@ -21,7 +28,7 @@ app.add_typer(bench_app, name="bench")
 def bench_record(
     small: Annotated[int, typer.Option(help="Small events (laser samples, ~100 B of JSON).")] = 100_000,
     frames: Annotated[int, typer.Option(help="640x480 16-bit depth frames.")] = 150,
-    repeat: Annotated[int, typer.Option(help="Runs of each side; the fastest counts.")] = 3,
+    runs: Runs = 3,
     seed: Annotated[int, typer.Option(help="Seed of the synthetic payloads.")] = 0,
     baseline: Baseline = None,
 ) -> None:
@@ -32,9 +39,9 @@ def bench_record(
     from eventlog.bench.record import run
 
     before = read_baseline(baseline, "record")
-    for name, value in (("--small", small), ("--frames", frames), ("--repeat", repeat)):
-        at_least(name, value, 1)
-    print_report("record", run(small, frames, seed, repeat), before)
+    within("--small", small, 1, 10_000_000, limit="a resource limit: the events are held in memory")
+    within("--frames", frames, 1, 10_000, limit="a resource limit: the frames are held in memory")
+    print_report("record", run(small, frames, seed, counted_runs(runs)), before)
 
 
 @bench_app.command("replay")
@@ -45,8 +52,7 @@ def bench_replay(runs: Runs = 3, baseline: Baseline = None) -> None:
     from eventlog.bench.replay import run
 
     before = read_baseline(baseline, "replay")
-    at_least("--runs", runs, 1)
-    print_report("replay", run(runs), before)
+    print_report("replay", run(counted_runs(runs)), before)
 
 
 @bench_app.command("view")
@@ -57,8 +63,7 @@ def bench_view(runs: Runs = 3, baseline: Baseline = None) -> None:
     from eventlog.bench.view import run
 
     before = read_baseline(baseline, "view")
-    at_least("--runs", runs, 1)
-    print_report("view", run(runs), before)
+    print_report("view", run(counted_runs(runs)), before)
 
 
 @bench_app.command("produce")
@@ -82,8 +87,7 @@ def bench_finddd(runs: Runs = 5, baseline: Baseline = None) -> None:
     from eventlog.bench.finddd import run
 
     before = read_baseline(baseline, "finddd")
-    at_least("--runs", runs, 1)
-    print_report("finddd", run(runs), before)
+    print_report("finddd", run(counted_runs(runs)), before)
 
 
 @bench_app.command("sweep")
@@ -97,7 +101,7 @@ def bench_sweep(
     from eventlog.bench.sweep import run
 
     before = read_baseline(baseline, "sweep")
-    at_least("--tasks-per-worker", tasks_per_worker, 1)
+    within("--tasks-per-worker", tasks_per_worker, 1, 1000, limit="a resource limit")
     print_report("sweep", run(tasks_per_worker), before)
 
 

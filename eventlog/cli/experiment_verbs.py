@@ -30,6 +30,7 @@ def experiment_teach(
     from eventlog.experiments.teach import run_seeds
 
     check_seeds(seeds)
+    _check_scenario("teach", seed, {"trials": trials, "buttons": buttons})
     directory = output_directory(output, _default_directory("teach", seed, seeds, f"b{buttons}"), force=force)
     run_seeds(trials, seed, seeds, buttons, directory)
     out.print(f"written to {directory}/: teach.mcap, teach.results.mcap, teach-experiment.json, teach-errors.png"
@@ -49,10 +50,18 @@ def experiment_laser(
     from eventlog.experiments.run import check_seeds, output_directory
 
     check_seeds(seeds)
+    _check_scenario("laser", seed, {"users": users})
     directory = output_directory(output, _default_directory("laser", seed, seeds, f"u{users}"), force=force)
     run_seeds(seed, seeds, users, directory)
     out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png"
               + (" per seed-S/ directory" if seeds > 1 else "") + ", laser-seeds.json")
+
+
+def _check_scenario(scenario: str, seed: int, given: dict[str, int | None]) -> None:
+    """Refuse the scenario's options before any output is made."""
+    from eventlog.runtime.scenarios import ScenarioArgs
+
+    ScenarioArgs.from_options(scenario, seed, given).check()
 
 
 def _default_directory(name: str, seed: int, seeds: int, tail: str) -> str:
