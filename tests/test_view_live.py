@@ -106,7 +106,7 @@ def busy_port() -> int:
     (["--serve", "--serve-port", "{busy}"], "--serve: cannot listen on 127.0.0.1:"),
     (["--serve-port", "0"], "--serve-port must be a port number"),
     (["--duration", "nan"], "--duration must be a finite number"),
-    (["--duration", "-1"], "--duration must be >= 0"),
+    (["--duration", "-1"], "--duration must be > 0"),
     (["--spawn"], "drop --spawn"),
     (["-o", "{out}", "--serve"], "one of -o, --connect-viewer, --serve"),
 ])
