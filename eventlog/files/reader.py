@@ -19,7 +19,7 @@ from typing import IO, Any
 
 from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import SeekingReader
-from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema, Statistics
+from mcap.records import Attachment, Channel, Chunk, DataEnd, Message, Metadata, Schema, Statistics
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.summary import Summary
 
@@ -189,12 +189,16 @@ class LogReader:
         return contents
 
     def _records(self, contents: LogContents, *, chunks: bool = False) -> Iterator[Any]:
-        """Every record in file order, noting schemas, channels, metadata and attachments on the way."""
+        """Every record of the data section in file order, noting schemas, channels, metadata and attachments."""
         self._file.seek(0)
         stream = StreamReader(self._file, emit_chunks=True, validate_crcs=True,
                               record_size_limit=max(1, _file_size(self._file)))
         try:
             for record in stream.records:
+                if isinstance(record, DataEnd):  # the summary only repeats the data section: not trusted here
+                    if not ends_with_magic(self._file):
+                        raise EndOfFile()
+                    break
                 inner = _chunk_contents(record) if isinstance(record, Chunk) else [record]
                 if isinstance(record, Chunk) and chunks:
                     contents.chunk_compression[record.compression or "none"] = (
