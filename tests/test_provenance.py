@@ -72,3 +72,10 @@ def test_provenance_records_the_code_and_every_file_the_consumer_reads(tmp_path:
     model.write_text("<robot name='other'/>")
     assert spec.provenance()["model_files_sha256"]["arm.urdf"] != first
     assert msgspec.json.decode(msgspec.json.encode(record)) == record
+
+
+def test_the_teach_arm_planner_hashes_the_panda_urdf_it_loads() -> None:
+    from eventlog.runtime.consumer_specs import specs_for
+
+    (spec,) = specs_for(["teach.arm"], {})
+    assert set(spec.provenance()["model_files_sha256"]) == {"panda.urdf"}

@@ -4,12 +4,16 @@ for the paper's 7-DoF WAM (Ramisa et al., teaching-grasping paper; shared/sensor
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import pybullet as pb
+import pybullet_data
 
 from .arm import Arm, ArmSpec
 
 URDF = "franka_panda/panda.urdf"
+URDF_PATH = str(Path(pybullet_data.getDataPath()) / URDF)
+"""The file itself: planners that load it name it in ``model_files``, so provenance hashes it."""
 SPEC = ArmSpec(
     arm_joints=(0, 1, 2, 3, 4, 5, 6), finger_joints=(9, 10), hand_link=8,
     tool_offset=0.095,  # the finger pads span ~0.07-0.116 m ahead of the hand frame (URDF geometry)

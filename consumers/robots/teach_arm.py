@@ -35,7 +35,7 @@ from schemas.teach import BASELINE_GRASP, TEACH_COMMAND
 
 from ..base import Output
 from ..teach.skips import TeachConsumer
-from .panda import SPEC, Panda
+from .panda import SPEC, URDF_PATH, Panda
 from .sim import connect, disconnect
 from .trajectory import constant_velocity_point, min_jerk_points
 
@@ -82,6 +82,7 @@ class TeachArmPlanner(TeachConsumer):
 
     name = "teach.arm"
     version = "2"
+    model_files = (URDF_PATH,)
     Params = TeachArmParams
     params: TeachArmParams
     inputs = (topics.TRIAL, BASELINE_GRASP, TEACH_COMMAND, topics.TEACH_ARM_JOINTS)
