@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import signal
 import socket
+import subprocess
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -31,14 +36,15 @@ def session_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_session(tmp_path_factory.mktemp("live") / "session.mcap")
 
 
-def watch_while(bus: tuple[zenoh.Session, zenoh.Session], output: Path, publish: Callable[[zenoh.Session], int],
-                view_topics: list[str] | None = None) -> LiveStats:
+def watch_while(bus: tuple[zenoh.Session, zenoh.Session], output: Path | None,
+                publish: Callable[[zenoh.Session], int], view_topics: list[str] | None = None,
+                viewer: str | None = None) -> LiveStats:
     """Run the live view on the connected peer into ``output`` while ``publish`` runs on the listening one, and
     stop it once the peer has received every sample ``publish`` says it sent on ``eventlog/**``."""
     publisher_session, viewer_session = bus
     stop, ready, result, arrived = threading.Event(), threading.Event(), {}, threading.Semaphore(0)
-    thread = threading.Thread(target=lambda: result.update(stats=view_live(viewer_session, stop, view_topics,
-                                                                           output=output, ready=ready)))
+    thread = threading.Thread(target=lambda: result.update(stats=view_live(
+        viewer_session, stop, view_topics, output=output, connect_viewer=viewer, ready=ready)))
     thread.start()
     counter = viewer_session.declare_subscriber("eventlog/**", lambda _: arrived.release())
     assert ready.wait(30)
@@ -84,6 +90,34 @@ def test_live_view_topics_filter(bus: tuple[zenoh.Session, zenoh.Session], sessi
                         ["eventlog/leap/*"])
     assert set(stats.drawn) == {"eventlog.LeapFrame", "eventlog.LeapGesture", "foxglove.FrameTransform"}
     assert "/world/leap/palm" in entities(tmp_path / "leap.rrd")
+
+
+def test_a_rerun_grpc_server_receives_the_live_entities(bus: tuple[zenoh.Session, zenoh.Session],
+                                                        session_file: Path, tmp_path: Path) -> None:
+    """``--connect-viewer`` into rerun's own gRPC server (``rerun --port P --save FILE``, no window), which saves
+    what it receives."""
+    if shutil.which("rerun") is None:
+        pytest.skip("the rerun viewer is not installed")
+    port = free_endpoint().rsplit(":", 1)[1]
+    saved = tmp_path / "received.rrd"
+    server = subprocess.Popen(["rerun", "--port", port, "--save", str(saved)], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, env={**os.environ, "RERUN_ANALYTICS": "0"})
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", int(port)), timeout=1).close()
+                break
+            except OSError:
+                assert time.monotonic() < deadline, "rerun's gRPC server did not start"
+                time.sleep(0.1)
+        stats = watch_while(bus, None, lambda s: play(session_file, s, rate=0) - OUTSIDE_EVENTLOG,
+                            viewer=f"rerun+http://127.0.0.1:{port}/proxy")
+    finally:
+        server.send_signal(signal.SIGINT)
+        server.wait(30)
+    assert stats.drawn["foxglove.RawImage"] > 0
+    assert {"/world/kinect/image/depth", "/plots/laser_range_m/range", "/world/leap/palm"} <= entities(saved)
 
 
 def test_live_cli_writes_a_stream(cli: Callable[..., CliResult], bus: tuple[zenoh.Session, zenoh.Session],
