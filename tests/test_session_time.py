@@ -124,3 +124,7 @@ def test_a_start_time_without_a_scenario_is_refused(cli, tmp_path: Path) -> None
     result = cli("record", "--start-time", START, "-o", tmp_path / "x.mcap", "--duration", "0.1")
     assert result.one_line_error() == ("eventlog: --start-time needs --scenario (a recording of the bus keeps "
                                        "its publishers' stamps)")
+
+
+def test_info_shows_when_the_session_started(recorded: Path, cli) -> None:
+    assert "from 2026-12-19T17:30:00.250000000Z" in cli("info", recorded).ok().flat

@@ -242,13 +242,15 @@ def info(
 ) -> None:
     """Duration, topics with counts and rates, schemas, size, compression, metadata and losses."""
     from eventlog.files.info import describe
+    from eventlog.runtime.scenarios import iso_utc
 
     d = describe(file)
     if as_json:
         out.print_json(json.dumps(d))
         return
+    start = f" from {iso_utc(d['start_ns'])}" if d["messages"] else ""
     out.print(f"[bold]{d['path']}[/]  {human_bytes(d['size_bytes'])}  "
-              f"{d['messages']} messages over {d['duration_s']:.3f} s  "
+              f"{d['messages']} messages over {d['duration_s']:.3f} s{start}  "
               f"chunks: {', '.join(f'{n} {c}' for c, n in d['chunks'].items()) or 'none'}"
               f"{'' if d['indexed'] else '  (no index)'}")
     if d["cut"]:
