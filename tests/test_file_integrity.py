@@ -175,3 +175,20 @@ def test_recover_keeps_at_least_what_the_index_guided_readers_read(good: Path, t
     result = cli("recover", damaged, "-o", tmp_path / "out.mcap").ok()
     assert sorted(_read(tmp_path / "out.mcap")) == sorted(_read(good))
     assert "recovered 440 messages" in result.flat and "by its index" in result.flat
+
+
+def test_a_flipped_bit_outside_the_chunks_is_caught_by_the_data_section_crc(tmp_path: Path, capsys) -> None:
+    suite = Path(__file__).parent / "data" / "mcap-conformance" / "OneMessage" / "OneMessage-ch-chx-mx-st-sum.mcap"
+    data = bytearray(suite.read_bytes())  # another writer's file: its DataEnd has a CRC (LogWriter writes none)
+    first = _chunk_offsets(bytes(data))[0]
+    after = first + 9 + struct.unpack_from("<Q", data, first + 1)[0]
+    assert data[after] == 0x07  # the message index after the chunk, which the chunk's CRC does not cover
+    data[after + 9] ^= 0x01
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    capsys.readouterr()
+    assert _read(damaged) == _read(suite)
+    assert capsys.readouterr().err == (f"eventlog: warning: {damaged}: the data section fails its CRC check (every "
+                                       "chunk passes its own, so the messages read are whole)\n")
+    _read(suite)
+    assert capsys.readouterr().err == ""

@@ -34,6 +34,8 @@ CUT_SHORT = "the file is cut short (its writer did not finish it)"
 _FOOTER = struct.Struct("<BQQQI")
 """Footer record: opcode, length, summary_start, summary_offset_start, summary_crc."""
 _OP_FOOTER = 0x02
+_DATA_END = struct.Struct("<BQI")
+_OP_DATA_END = 0x0F
 _DECODE_ERRORS = (ValueError, TypeError)
 """What decoding a message can raise; msgspec recurses into nesting, so deep JSON overflows it."""
 _READ_ERRORS = Exception
@@ -265,6 +267,10 @@ class LogReader:
                 yield from rows
         except _READ_ERRORS as e:
             self._damaged(self.contents, e)
+            return
+        if topics is None and start_ns is None and end_ns is None and not data_section_crc_ok(self._file):
+            warn(f"{self.path}: the data section fails its CRC check (every chunk passes its own, so the messages "
+                 "read are whole)")
 
     def _scanned_rows(self, topics: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[_Row]:
         rows = [(schema, channel, m.log_time, m.sequence, m.publish_time, m.data)
@@ -349,14 +355,34 @@ def summary_crc_ok(f: IO[bytes]) -> bool:
         return True
     if not len(MAGIC) <= summary_start <= footer_at:
         return False
-    f.seek(summary_start)
-    left, running = footer_at + _FOOTER.size - 4 - summary_start, 0
+    return _crc_of(f, summary_start, footer_at + _FOOTER.size - 4) == crc
+
+
+def data_section_crc_ok(f: IO[bytes]) -> bool:
+    """Whether the data section (file start to DataEnd) matches DataEnd's CRC (True when there is none to check)."""
+    size = _file_size(f)
+    if size < 2 * len(MAGIC) + _FOOTER.size:
+        return True
+    f.seek(size - len(MAGIC) - _FOOTER.size)
+    summary_start = _FOOTER.unpack(f.read(_FOOTER.size))[2]
+    data_end = summary_start - _DATA_END.size
+    if summary_start == 0 or data_end < len(MAGIC):
+        return True
+    f.seek(data_end)
+    opcode, length, crc = _DATA_END.unpack(f.read(_DATA_END.size))
+    return opcode != _OP_DATA_END or length != 4 or crc == 0 or _crc_of(f, 0, data_end) == crc
+
+
+def _crc_of(f: IO[bytes], start: int, end: int) -> int | None:
+    """The CRC-32 of bytes ``[start, end)`` of ``f``, read in blocks; None when the file ends first."""
+    f.seek(start)
+    left, running = end - start, 0
     while left > 0:
         block = f.read(min(left, 1 << 20))
         if not block:
-            return False
+            return None
         running, left = zlib.crc32(block, running), left - len(block)
-    return running == crc
+    return running
 
 
 def _file_size(f: IO[bytes]) -> int:
