@@ -5,7 +5,9 @@ every trial so each trial stands alone); ``frames_per_trial`` depth frames at 30
 fresh noise each); the collar box; ``ShirtTruth``. Then ``propose`` gets the trial's events so far
 (without ground truth, which no predicting consumer may read) and returns the robot's proposed
 grasp; the robot moves there; the user's hand frames follow at ~110 Hz until the key tap that
-closes the gripper.
+closes the gripper. With ``full_rate`` the Kinect keeps publishing at 30 Hz for the whole trial, as a
+real session records it: through the collar detection (those frames come before the box), the arm's
+move and the user's correction, up to the trial's last hand frame.
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ _USER_KEY = 1_000_000
 
 def teach_session(
     seed: int, trials: int, buttons: int, propose: Proposer, frames_per_trial: int = 3,
-    robot: RobotSync | None = None,
+    robot: RobotSync | None = None, full_rate: bool = False,
 ) -> Iterator[Output]:
     """The events of a teach session with ``trials`` trials of a shirt with ``buttons`` (1 or 2) closed. With a
     ``robot`` each trial waits for the arm's state after its start, and the next starts only after the arm
@@ -63,7 +65,7 @@ def teach_session(
         start = 0.0
         for trial in range(trials):
             start = yield from _trial(client, stamper, seed, trial, buttons, frames_per_trial, user, propose, start,
-                                      robot)
+                                      robot, full_rate)
             if robot is not None:
                 start = max(start, robot.done(trial) / 1e9)
             start += TRIAL_GAP
@@ -73,7 +75,7 @@ def teach_session(
 
 def _trial(
     client: int, stamper: Stamper, seed: int, trial: int, buttons: int, frames: int, user: UserTraits,
-    propose: Proposer, start: float, robot: RobotSync | None,
+    propose: Proposer, start: float, robot: RobotSync | None, full_rate: bool,
 ) -> Generator[Output, None, float]:
     """One trial's events; returns the time its last event was stamped."""
     params = sample_shirt(seeded_rng(seed, trial, _SCENE), buttons)
@@ -83,7 +85,8 @@ def _trial(
     build_shirt(client, params, surface)
     scene = kinect.analyse(kinect.render_depth(client))
 
-    sensing = list(_sensing(stamper, trial, buttons, frames, params, surface, scene, seed, start))
+    depth = _Depth(stamper, scene, seeded_rng(seed, trial, _NOISE, 0), start)
+    sensing = list(_sensing(stamper, trial, buttons, frames, params, surface, depth, seed, start, full_rate))
     yield sensing[0]
     if robot is not None:
         robot.ready(sensing[0][1].header.stamp_ns)
@@ -97,30 +100,65 @@ def _trial(
     take_over = sensing[-1][1].header.stamp_ns / 1e9 + ROBOT_MOVE
     correction = plan_correction(seeded_rng(seed, trial, _USER), user, take_over, np.array([p.x, p.y, p.z]),
                                  proposal.theta, params, surface)
-    return (yield from _hand(stamper, correction, seeded_rng(seed, trial, _NOISE, 1)))
+    hand = _hand(stamper, correction, seeded_rng(seed, trial, _NOISE, 1))
+    return (yield from (_with_depth(hand, depth) if full_rate else hand))
+
+
+class _Depth:
+    """A trial's Kinect depth frames at 30 Hz from ``DEPTH_START`` on (one render, fresh noise each), made in
+    order on demand so the frames a session publishes draw the same noise and seqs whatever follows them."""
+
+    def __init__(self, stamper: Stamper, scene: kinect.DepthScene, noise: np.random.Generator, start: float):
+        self._stamper, self._scene, self._noise, self._start = stamper, scene, noise, start
+        self.made = 0
+
+    def next_stamp(self) -> int:
+        return ns(self._start + DEPTH_START + self.made / kinect.RATE_HZ)
+
+    def frame(self) -> Output:
+        """The next frame."""
+        header = self._stamper.header(topics.KINECT_DEPTH, self.next_stamp(), kinect.FRAME_ID)
+        self.made += 1
+        return topics.KINECT_DEPTH, kinect.depth_image(header, kinect.noisy_depth_mm(self._scene, self._noise))
+
+    def until(self, stamp_ns: int) -> Iterator[Output]:
+        """Every further frame stamped at or before ``stamp_ns``."""
+        while self.next_stamp() <= stamp_ns:
+            yield self.frame()
+
+
+def _with_depth(hand: Generator[Output, None, float], depth: _Depth) -> Generator[Output, None, float]:
+    """The hand's events with the Kinect's frames in stamp order between them (a frame first on a tie)."""
+    while True:
+        try:
+            topic, event = next(hand)
+        except StopIteration as end:
+            return end.value
+        yield from depth.until(event.header.stamp_ns)
+        yield topic, event
 
 
 def _sensing(
     stamper: Stamper, trial: int, buttons: int, frames: int, params: ShirtParams, surface: ShirtSurface,
-    scene: kinect.DepthScene, seed: int, start: float,
+    depth: _Depth, seed: int, start: float, full_rate: bool,
 ) -> Iterator[Output]:
-    """TrialStart, calibration and poses, depth frames, collar box and the shirt's truth."""
+    """TrialStart, calibration and poses, depth frames (with ``full_rate`` on through the detection), collar box and
+    the shirt's truth."""
     t0 = ns(start)
     yield topics.TRIAL, TrialStart(header=stamper.header(topics.TRIAL, t0), trial=trial, scenario="teach",
                                    buttons=buttons)
     yield topics.KINECT_CALIBRATION, kinect.calibration(stamper.header(topics.KINECT_CALIBRATION, t0, kinect.FRAME_ID))
     yield topics.KINECT_POSE, kinect.camera_pose(stamper.header(topics.KINECT_POSE, t0, "world"))
     yield topics.LEAP_POSE, leap.leap_pose(stamper.header(topics.LEAP_POSE, t0, "world"))
-    noise = seeded_rng(seed, trial, _NOISE, 0)
     stamp = t0
-    for k in range(frames):
-        stamp = ns(start + DEPTH_START + k / kinect.RATE_HZ)
-        image = kinect.depth_image(stamper.header(topics.KINECT_DEPTH, stamp, kinect.FRAME_ID),
-                                   kinect.noisy_depth_mm(scene, noise))
-        yield topics.KINECT_DEPTH, image
+    for _ in range(frames):
+        stamp = depth.next_stamp()
+        yield depth.frame()
     box_truth = true_collar_box(params, surface)
     box, confidence, _ = detect_collar(seeded_rng(seed, trial, _DETECTOR), box_truth)
     stamp += ns(DETECTOR_LATENCY)
+    if full_rate:
+        yield from depth.until(stamp)  # the frames up to the box's stamp come before it
     yield topics.COLLAR_BOX, collar_box(stamper.header(topics.COLLAR_BOX, stamp, kinect.FRAME_ID), box, confidence)
     yield topics.TRUTH_SHIRT, _truth(stamper, stamp, trial, params, surface, box_truth)
 

@@ -55,6 +55,8 @@ def record(
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     buttons: Annotated[int | None, typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
     users: Annotated[int | None, typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
+    full_rate: Annotated[bool, typer.Option("--full-rate", help="Teach: the Kinect at 30 Hz for the whole trial, "
+                                            "as a real session records it.")] = False,
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
     start_time: Annotated[str | None, typer.Option(
         help="Scenario: UTC time of simulated time 0, ISO 8601 or nanoseconds (default now).")] = None,
@@ -94,7 +96,7 @@ def record(
     if scenario is not None:
         from eventlog.runtime.scenarios import ScenarioArgs, parse_start_time
 
-        given = {"trials": trials, "buttons": buttons, "users": users}
+        given = {"trials": trials, "buttons": buttons, "users": users, "full_rate": full_rate or None}
         start_ns = None if start_time is None else parse_start_time(start_time)
         if wanted or plan != FilePlan() or start_paused:
             raise EventlogError("--scenario records every topic into one file: it does not take --regex, --exclude, "

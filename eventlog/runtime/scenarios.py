@@ -35,7 +35,7 @@ from schemas import Event, GraspPoint, TrialStart, topics
 SCENARIOS = ("teach", "laser")
 MAX_SIMULATED = 10_000
 """The most trials or users one scenario simulates."""
-FIELDS = {"teach": ("trials", "buttons", "frames_per_trial"), "laser": ("users",)}
+FIELDS = {"teach": ("trials", "buttons", "frames_per_trial", "full_rate"), "laser": ("users",)}
 """The arguments each scenario takes (the laser scenario runs every object A-L, so no trial count)."""
 ROBOT_LOOPS = {"laser": ("laser.planner", topics.MOBILE_JOINTS, topics.LASER_RESULT),
                "teach": ("teach.arm", topics.TEACH_ARM_JOINTS, topics.TEACH_ARM_RESULT)}
@@ -54,19 +54,24 @@ class ScenarioArgs:
     buttons: int = 2
     users: int = 0
     frames_per_trial: int = 3
+    full_rate: bool = False
+    """Teach: the Kinect at 30 Hz for the whole trial (and the Leap at its rate), as a real session records."""
     start_ns: int = field(default_factory=time.time_ns)
     """UTC nanoseconds of simulated time 0: now, unless the session is recorded at a given start."""
 
     @classmethod
-    def from_options(cls, scenario: str, seed: int, given: dict[str, int | None],
+    def from_options(cls, scenario: str, seed: int, given: dict[str, int | bool | None],
                      start_ns: int | None = None) -> ScenarioArgs:
         """Arguments from command-line options; one that the scenario does not take is refused."""
         if scenario in FIELDS:
-            wrong = [f"--{k}" for k, v in given.items() if v is not None and k not in FIELDS[scenario]]
+            wrong = ["--" + k.replace("_", "-") for k, v in given.items()
+                     if v is not None and k not in FIELDS[scenario]]
             if wrong:
                 raise EventlogError(f"the {scenario} scenario does not take {', '.join(wrong)}")
-        start = {} if start_ns is None else {"start_ns": start_ns}
-        return cls(scenario, seed, **{k: v for k, v in given.items() if v is not None}, **start)
+        options = {k: v for k, v in given.items() if v is not None}
+        if start_ns is not None:
+            options["start_ns"] = start_ns
+        return cls(scenario, seed, **options)  # type: ignore[arg-type]  # each option has its field's type
 
     def check(self) -> None:
         """Refuse arguments out of range with a one-line error."""
@@ -90,7 +95,8 @@ class ScenarioArgs:
 
     def metadata(self) -> dict[str, object]:
         """The arguments of this scenario and its start (UTC ns and ISO 8601), for the ``session`` metadata."""
-        return {**{k: v for k, v in asdict(self).items() if k in FIELDS[self.scenario]},
+        return {**{k: v for k, v in asdict(self).items()
+                   if k in FIELDS[self.scenario] and (k != "full_rate" or v)},  # sessions before it had none
                 "start_ns": self.start_ns, "start_time": iso_utc(self.start_ns)}
 
 
@@ -153,7 +159,8 @@ def scenario_events(args: ScenarioArgs, robot: RobotSync | None = None) -> Itera
         from producers.teach import teach_session
 
         return at_start(teach_session(args.seed, args.trials, args.buttons, baseline_proposer(),
-                                      frames_per_trial=args.frames_per_trial, robot=sync), args.start_ns)
+                                      frames_per_trial=args.frames_per_trial, robot=sync, full_rate=args.full_rate),
+                        args.start_ns)
     from producers.laser_session import laser_session
 
     return at_start(laser_session(args.seed, users=args.users, robot=sync), args.start_ns)
