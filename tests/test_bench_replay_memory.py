@@ -1,4 +1,4 @@
-"""``eventlog bench replay``'s peak memory: the resident peak of a real ``eventlog replay`` process."""
+"""``eventlog bench replay``'s peak memory: the resident peak (VmHWM) of a real ``eventlog replay`` process."""
 
 from __future__ import annotations
 

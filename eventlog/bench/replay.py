@@ -5,14 +5,15 @@ many times faster than real (simulated) time the whole consumer graph runs, and 
 typed reader goes compared with iterating the same file with ``mcap`` alone. Each is measured
 again on a copy of the recording all in JSON (``<scenario>_json``): ``protobuf_vs_json`` gives
 the file size, replay and read speed of Foxglove's types in protobuf against the JSON they replace.
-``replay_peak_rss_mb`` is the peak resident memory of an ``eventlog replay`` process of the file (issue 18.2: a
-streamed replay's stays flat in the file's length).
+``teach_full_rate`` is a teach session with the Kinect at 30 Hz for the whole trial (issue 18.2: replayed at
+>= 10x real time with every consumer). ``replay_peak_rss_mb`` is the peak resident memory of an
+``eventlog replay`` process of the file (issue 18.2: a streamed replay's stays flat in the file's length).
 """
 
 from __future__ import annotations
 
-import os
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -20,7 +21,6 @@ from typing import Any
 
 from mcap.reader import make_reader
 
-from eventlog.bench.record import recorder_command
 from eventlog.errors import EventlogError
 from eventlog.files.codec import JSON
 from eventlog.files.reader import LogReader
@@ -36,6 +36,8 @@ SCENARIOS = {
     "teach": ScenarioArgs("teach", seed=1, trials=10),
     "laser": ScenarioArgs("laser", seed=1),
 }
+FULL_RATE = ScenarioArgs("teach", seed=1, trials=3, full_rate=True)
+"""A full-rate teach session (about 180 depth frames a trial), timed without a JSON copy."""
 
 
 def _best_of(runs: int, work) -> float:
@@ -49,16 +51,13 @@ def _best_of(runs: int, work) -> float:
 
 def replay_peak_rss_mb(recording: Path, output: Path) -> float:
     """Peak resident memory (MB) of an ``eventlog replay`` process replaying ``recording`` through all consumers."""
-    replay = subprocess.Popen(recorder_command("replay", recording, "-o", output, "--force"),
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(replay.pid, 0)
-    replay.returncode = os.waitstatus_to_exitcode(status)
-    assert replay.stderr is not None  # PIPE
-    error = replay.stderr.read().decode(errors="replace").strip()
-    replay.stderr.close()
+    report = output.with_suffix(".peak")
+    replay = subprocess.run([sys.executable, "-m", "eventlog.bench.peak_memory", str(report), "eventlog", "replay",
+                             str(recording), "-o", str(output), "--force"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if replay.returncode != 0:
-        raise EventlogError(f"eventlog replay {recording} failed: {error}")
-    return round(usage.ru_maxrss / 1024, 1)  # KiB on Linux
+        raise EventlogError(f"eventlog replay {recording} failed: {replay.stderr.strip()}")
+    return round(int(report.read_text()) / 1024, 1)
 
 
 def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
@@ -136,5 +135,9 @@ def run(runs: int = 3) -> dict[str, Any]:
             results[name] = bench_file(recording, Path(tmp), runs)
             results[f"{name}_json"] = bench_file(json_copy, Path(tmp), runs)
             results[name]["protobuf_vs_json"] = protobuf_vs_json(results[name], results[f"{name}_json"])
-    return {"goals": {"x_real_time": ">= 50", "typed_vs_bare_ratio": ">= 0.5",
+        recording = Path(tmp) / "teach-full-rate.mcap"
+        record_session(scenario_events(FULL_RATE), recording, scenario="teach", seed=FULL_RATE.seed,
+                       extra=FULL_RATE.metadata())
+        results["teach_full_rate"] = bench_file(recording, Path(tmp), runs)
+    return {"goals": {"x_real_time": ">= 50", "teach_full_rate.x_real_time": ">= 10", "typed_vs_bare_ratio": ">= 0.5",
                       "diff_vs_two_reads_ratio": ">= 0.5"}, "scenarios": results}
