@@ -17,8 +17,9 @@ from eventlog.files.reader import LogReader
 from eventlog.runtime.consumer_specs import specs_for
 from eventlog.runtime.recording import record_session
 from eventlog.runtime.replay import replay_file
-from eventlog.runtime.scenarios import ScenarioArgs, iso_utc, parse_start_time, scenario_events
+from eventlog.runtime.scenarios import ScenarioArgs, parse_start_time, scenario_events
 from schemas import DragPoints, Event
+from schemas.conventions.clock import iso_utc
 
 START = "2026-12-19T18:30:00.25+01:00"
 START_NS = 1_797_701_400_250_000_000

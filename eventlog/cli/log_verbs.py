@@ -244,7 +244,7 @@ def info(
 ) -> None:
     """Duration, topics with counts and rates, schemas, size, compression, metadata and losses."""
     from eventlog.files.info import describe
-    from eventlog.runtime.scenarios import iso_utc
+    from schemas.conventions.clock import iso_utc
 
     d = describe(file)
     if as_json:

@@ -31,6 +31,7 @@ from eventlog.runtime.recording import LiveLoop, RobotGate, SessionReport, recor
 from eventlog.runtime.robots import drivers_for
 from producers.sync import RobotSync
 from schemas import Event, GraspPoint, TrialStart, topics
+from schemas.conventions.clock import iso_utc, utc_ns
 
 SCENARIOS = ("teach", "laser")
 MAX_SIMULATED = 10_000
@@ -100,12 +101,6 @@ class ScenarioArgs:
                 "start_ns": self.start_ns, "start_time": iso_utc(self.start_ns)}
 
 
-def utc_ns(moment: datetime) -> int:
-    """A timezone-aware datetime as integer UTC nanoseconds (exact to the microsecond)."""
-    delta = moment - datetime(1970, 1, 1, tzinfo=UTC)
-    return (delta.days * 86_400 + delta.seconds) * 1_000_000_000 + delta.microseconds * 1_000
-
-
 def parse_start_time(text: str) -> int:
     """``--start-time``: integer UTC nanoseconds, or an ISO 8601 date and time (UTC unless it names an offset)."""
     if text.strip().isdigit():
@@ -116,12 +111,6 @@ def parse_start_time(text: str) -> int:
         raise EventlogError(f"--start-time must be ISO 8601 (e.g. 2026-12-19T18:00:00Z) or UTC nanoseconds, "
                             f"not {text!r}") from None
     return utc_ns(moment if moment.tzinfo is not None else moment.replace(tzinfo=UTC))
-
-
-def iso_utc(stamp_ns: int) -> str:
-    """UTC nanoseconds as ISO 8601 with nanoseconds, e.g. ``2026-12-19T18:00:00.000000000Z``."""
-    seconds, nanos = divmod(stamp_ns, 1_000_000_000)
-    return f"{datetime.fromtimestamp(seconds, UTC):%Y-%m-%dT%H:%M:%S}.{nanos:09d}Z"
 
 
 def at_start(events: Iterable[tuple[str, Event]], start_ns: int) -> Iterator[tuple[str, Event]]:

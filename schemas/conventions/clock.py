@@ -1,7 +1,8 @@
-"""The simulated clock of a session: nanosecond stamps and per-topic header sequences."""
+"""The clock of a session: simulated nanosecond stamps on a UTC epoch, and per-topic header sequences."""
 
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from typing import Protocol
 
 from schemas import Header
@@ -12,6 +13,18 @@ NS_PER_S = 1_000_000_000
 def ns(seconds: float) -> int:
     """Simulated seconds as integer nanoseconds (rounded)."""
     return int(round(seconds * NS_PER_S))
+
+
+def utc_ns(moment: datetime) -> int:
+    """A timezone-aware datetime as integer UTC nanoseconds (exact to the microsecond)."""
+    delta = moment - datetime(1970, 1, 1, tzinfo=UTC)
+    return (delta.days * 86_400 + delta.seconds) * NS_PER_S + delta.microseconds * 1_000
+
+
+def iso_utc(stamp_ns: int) -> str:
+    """UTC nanoseconds as ISO 8601 with nanoseconds, e.g. ``2026-12-19T18:00:00.000000000Z``."""
+    seconds, nanos = divmod(stamp_ns, NS_PER_S)
+    return f"{datetime.fromtimestamp(seconds, UTC):%Y-%m-%dT%H:%M:%S}.{nanos:09d}Z"
 
 
 class Stamper:
