@@ -10,17 +10,21 @@ from scipy.signal import periodogram
 
 from producers import leap
 from producers.hand import min_jerk, tremor
+from producers.scenes import shirt
 from producers.teach_user import SCALE, Correction, plan_correction, sample_user
 from schemas import Header
 from schemas.conventions.rng import seeded_rng
 
 PROPOSAL = np.array([0.28, 0.03, 0.235])
-GOOD = np.array([0.31, -0.02, 0.234])
 
 
-def _correction(seed: int) -> Correction:
+def _correction(seed: int) -> tuple[Correction, np.ndarray]:
+    """A user correcting the proposal on a two-button shirt of ``seed``, and that shirt's good grasp."""
     user = sample_user(seeded_rng(seed, 0))
-    return plan_correction(seeded_rng(seed, 1), user, 10.0, PROPOSAL, 0.3, GOOD, -0.1)
+    params = shirt.sample_shirt(seeded_rng(seed, 2), 2)
+    surface = shirt.shirt_surface(params)
+    good, _ = shirt.good_grasp(params, surface)
+    return plan_correction(seeded_rng(seed, 1), user, 10.0, PROPOSAL, 0.3, params, surface), good
 
 
 def test_minimum_jerk_profile() -> None:
@@ -43,7 +47,7 @@ def test_sampling_is_irregular_around_110_hz() -> None:
 
 def test_tremor_spectrum_peaks_between_8_and_12_hz() -> None:
     for seed in range(3):
-        correction = _correction(seed)
+        correction, _ = _correction(seed)
         motion = correction.motion
         palm, _, _, _ = leap.measure(motion, seeded_rng(seed, 2))
         # The hold before the tap: the hand is still but for tremor and sensor noise.
@@ -72,7 +76,7 @@ def test_teleoperation_of_the_simulated_hand_ends_at_the_users_aim() -> None:
     tf = leap.leap_pose(Header(seq=0, stamp_ns=0))
     assert (tf.parent_frame_id, tf.child_frame_id) == ("world", "leap")
     for seed in range(4):
-        correction = _correction(seed)
+        correction, good = _correction(seed)
         palm, direction, _, tips = leap.measure(correction.motion, seeded_rng(seed, 3))
         at_tap = int(np.searchsorted(correction.motion.times, correction.tap_time))
         gripper = PROPOSAL + SCALE * rotation @ (palm[at_tap] - palm[0]) / 1000.0
@@ -82,14 +86,14 @@ def test_teleoperation_of_the_simulated_hand_ends_at_the_users_aim() -> None:
         assert np.linalg.norm(gripper - correction.aim_position) < 0.004
         assert abs((theta - correction.aim_theta + math.pi / 2) % math.pi - math.pi / 2) < 0.03
         # The user's aim is a few mm to about 1 cm from the good grasp.
-        assert np.linalg.norm(correction.aim_position - GOOD) < 0.02
+        assert np.linalg.norm(correction.aim_position - good) < 0.02
         # The index finger taps: its tip dips below the other fingers' line at the tap.
         dip = tips[:, leap.INDEX, 1] - palm[:, 1]
         assert dip[at_tap] < dip[0] - 15.0
 
 
 def test_hand_stays_over_the_device_in_the_leap_frame() -> None:
-    correction = _correction(7)
+    correction, _ = _correction(7)
     palm = correction.motion.palm
     assert np.all(palm[:, 1] > 80.0) and np.all(palm[:, 1] < 400.0)
     forward, right, normal = leap.hand_axes(np.array([math.pi / 2]), 0.0)
