@@ -23,10 +23,14 @@ from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExe
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ParamSpec, TypeVar
 
 from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import ConsumerSpec
 from eventlog.runtime.replay import ReplayResult, replay_file
+
+P = ParamSpec("P")
+T = TypeVar("T")
 
 RETRIES = 2
 """Further tries of a failed task before it is reported as failed."""
@@ -73,8 +77,8 @@ def check_address(address: str) -> str:
 class InlineExecutor(Executor):
     """Runs each task at once in this process: ``-j 1`` with no pool to start."""
 
-    def submit(self, fn, /, *args, **kwargs):
-        future: Future = Future()
+    def submit(self, fn: Callable[P, T], /, *args: P.args, **kwargs: P.kwargs) -> Future[T]:
+        future: Future[T] = Future()
         try:
             future.set_result(fn(*args, **kwargs))
         except Exception as e:
