@@ -116,3 +116,16 @@ def test_the_grid_is_the_product_of_its_lines_and_bounded() -> None:
     with pytest.raises(Exception, match="resource limit"):
         grid_points([parse_grid("a.b=" + ",".join(map(str, range(101)))) for _ in range(1)] +
                     [parse_grid("c.d=" + ",".join(map(str, range(101))))])
+
+
+def test_a_laser_sweep_with_simulate_runs_the_robots_on_each_settings_commands(cli, tmp_path: Path) -> None:
+    """The simulated robots answer each grid point's commands: a grasp region too strict to fit fails."""
+    laser = GOLDEN.with_name("laser.mcap")
+    cli("sweep", laser, "--grid", "laser.grasp.min_points=20,230", "--simulate", "-o", tmp_path).ok()
+    report = json.loads((tmp_path / "sweep.json").read_text())
+    lenient, strict = (row["metrics"]["developer_success_rate"] for row in report["points"])
+    assert lenient > strict
+    for row in report["points"]:
+        with LogReader(tmp_path / row["point"] / "laser.results.mcap") as reader:
+            provenance = next(m for m in reader.contents.metadata if m.name == "provenance")
+            assert provenance.metadata["simulated_robots"]

@@ -37,6 +37,8 @@ if TYPE_CHECKING:
 
 
 Jobs = Annotated[int, typer.Option("-j", "--jobs", help="Parallel local processes.")]
+Simulate = Annotated[bool, typer.Option("--simulate", help="Run the simulated robots again on the consumers' "
+                                         "commands instead of taking the robots' recorded reports.")]
 Cluster = Annotated[str | None, typer.Option("--cluster", help="Dask scheduler address (tcp://host:8786): "
                                              "run the tasks on that cluster instead of locally.")]
 
@@ -50,8 +52,7 @@ def replay(
     jobs: Jobs = 1,
     cluster: Cluster = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")] = False,
-    simulate: Annotated[bool, typer.Option("--simulate", help="Run the simulated robots again on the consumers' "
-                                           "commands instead of taking the robots' recorded reports.")] = False,
+    simulate: Simulate = False,
 ) -> None:
     """Rebuild every derived result of recordings through the consumer graph into results MCAP files."""
     from eventlog.cli.progress import event_progress
@@ -82,6 +83,7 @@ def sweep(
     jobs: Jobs = 1,
     cluster: Cluster = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")] = False,
+    simulate: Simulate = False,
 ) -> None:
     """Replay recordings at every point of a grid of consumer settings; a summary table (JSON, plot)."""
     from eventlog.cli.progress import event_progress
@@ -100,7 +102,7 @@ def sweep(
         specs = _specs(topics, consumers, [*(settings or []), *point])
         directory = output / point_name(point)
         directory.mkdir(parents=True, exist_ok=True)
-        tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force, inputs)
+        tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force, inputs, simulate)
                   for i in inputs]
     with event_progress(messages * len(points), "sweep") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
