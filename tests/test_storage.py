@@ -138,3 +138,22 @@ def test_export_writes_tables_to_a_url(memory: str, cli) -> None:
         assert pq.read_table(f).num_rows == 30
     assert "already exists" in cli("export", f"{memory}/a.mcap", "-o", f"{memory}/tables").one_line_error()
     cli("export", f"{memory}/a.mcap", "-o", f"{memory}/tables", "--force").ok()
+
+
+def test_the_replay_verb_reads_and_writes_fsspec_urls(cli, tmp_path: Path) -> None:
+    laser = REPO / "recordings" / "laser.mcap"
+    cli("replay", laser, "-o", tmp_path / "local.mcap").ok()
+    memory = fsspec.filesystem("memory")
+    memory.pipe("/recordings/laser.mcap", laser.read_bytes())
+    result = cli("replay", "memory://recordings/laser.mcap", "-o", "memory://results/laser.results.mcap").ok()
+    assert "memory://recordings/laser.mcap" in result.flat
+    assert memory.cat("/results/laser.results.mcap") == (tmp_path / "local.mcap").read_bytes()
+    # several inputs into a URL folder, one results file each (file:// reaches worker processes too)
+    (tmp_path / "copy").mkdir()
+    (tmp_path / "copy" / "again.mcap").write_bytes(laser.read_bytes())
+    cli("replay", laser, f"file://{tmp_path}/copy/again.mcap", "-o", f"file://{tmp_path}/out/", "-j", "2").ok()
+    assert (tmp_path / "out" / "laser.results.mcap").read_bytes() == (tmp_path / "local.mcap").read_bytes()
+    with eventlog.open(tmp_path / "out" / "again.results.mcap") as again, eventlog.open(tmp_path / "local.mcap") as ref:
+        assert again.summary.messages == ref.summary.messages  # provenance names its own input
+    assert "already exists" in cli("replay", "memory://recordings/laser.mcap", "-o",
+                                   "memory://results/laser.results.mcap").one_line_error()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -45,8 +45,9 @@ Cluster = Annotated[str | None, typer.Option("--cluster", help="Dask scheduler a
 
 @app.command()
 def replay(
-    inputs: Annotated[list[Path], typer.Argument(help="Recordings to replay.")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Results file (a directory for several inputs).")],
+    inputs: Annotated[list[str], typer.Argument(help="Recordings to replay (paths or fsspec URLs).")],
+    output: Annotated[str, typer.Option("-o", "--output", help="Results file (a directory for several inputs); "
+                                        "a path or an fsspec URL.")],
     consumers: ConsumersOpt = None,
     settings: SetOpt = None,
     jobs: Jobs = 1,
@@ -123,12 +124,14 @@ def _specs(topics: set[str], consumers: str | None, settings: list[str]) -> tupl
     return tuple(specs_for(consumer_names(consumers), parse_settings(settings), topics))
 
 
-def _task(input_path: Path, output: Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool,
-          inputs: list[Path], simulate: bool = False) -> ReplayTask:
+def _task(input_path: str | Path, output: str | Path, specs: tuple[ConsumerSpec, ...], label: str, force: bool,
+          inputs: Sequence[str | Path], simulate: bool = False) -> ReplayTask:
     from eventlog.files.output import check_output
+    from eventlog.files.storage import is_url
     from eventlog.runtime.batch import ReplayTask
 
-    check_output(output, force=force, inputs=inputs)
+    if not is_url(output):  # a URL's existence is checked where it is written
+        check_output(output, force=force, inputs=[Path(i) for i in inputs if not is_url(i)])
     return ReplayTask(input_path, output, specs, label, force, simulate)
 
 

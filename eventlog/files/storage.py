@@ -91,6 +91,7 @@ def local_output(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     with tempfile.TemporaryDirectory(prefix="eventlog-") as folder:
         local = Path(folder) / name_of(target)
         yield local
+        fs.makedirs(fs._parent(path), exist_ok=True)  # a local or mounted filesystem needs the folder
         fs.put_file(str(local), path)
 
 

@@ -17,6 +17,7 @@ ends the run with its one-line error.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -26,6 +27,7 @@ from pathlib import Path
 from typing import ParamSpec, TypeVar
 
 from eventlog.errors import EventlogError
+from eventlog.files.storage import local_input, local_output
 from eventlog.runtime.consumer_specs import ConsumerSpec
 from eventlog.runtime.replay import ReplayResult, replay_file
 
@@ -43,8 +45,10 @@ _ADDRESS = re.compile(r"^(tcp|tls|ws|wss|inproc)://[^\s/]+(:\d{1,5})?$|^[A-Za-z0
 class ReplayTask:
     """Replay ``input`` through ``specs`` into ``output``; ``label`` names its setting in reports."""
 
-    input: Path
-    output: Path
+    input: str | Path
+    """A path, or an fsspec URL fetched by the worker."""
+    output: str | Path
+    """A path, or an fsspec URL the worker uploads the results to once written."""
     specs: tuple[ConsumerSpec, ...]
     label: str = ""
     force: bool = False
@@ -63,8 +67,10 @@ class TaskOutcome:
 
 
 def run_task(task: ReplayTask) -> ReplayResult:
-    """Run one task, in whichever process the executor chose."""
-    return replay_file(task.input, task.output, task.specs, force=task.force, simulate=task.simulate)
+    """Run one task, in whichever process the executor chose (URLs fetched and uploaded there)."""
+    with local_input(task.input) as source, local_output(task.output, force=task.force) as target:
+        result = replay_file(source, target, task.specs, force=task.force, simulate=task.simulate)
+    return dataclasses.replace(result, input=str(task.input), output=str(task.output))
 
 
 def check_address(address: str) -> str:

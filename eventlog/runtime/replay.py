@@ -19,6 +19,7 @@ from eventlog import __version__
 from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogReader
+from eventlog.files.storage import is_url, name_of
 from eventlog.files.writer import LogWriter
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from eventlog.runtime.hashes import sha256_file
@@ -121,10 +122,10 @@ def _topic_schemas(reader: LogReader) -> dict[str, str]:
     return found
 
 
-def check_inputs_agree(paths: Sequence[Path]) -> tuple[set[str], int]:
+def check_inputs_agree(paths: Sequence[str | Path]) -> tuple[set[str], int]:
     """Refuse results files and inputs that carry the same topic with different schemas; return the
     topics the inputs hold and their message count (each input's summary is read once)."""
-    seen: dict[str, tuple[str, Path]] = {}
+    seen: dict[str, tuple[str, str | Path]] = {}
     messages = 0
     for path in paths:
         with LogReader(path) as reader:
@@ -137,13 +138,21 @@ def check_inputs_agree(paths: Sequence[Path]) -> tuple[set[str], int]:
     return set(seen), messages
 
 
-def output_paths(inputs: Sequence[Path], output: Path) -> list[Path]:
-    """One input writes ``output``; several write ``<output>/<stem>.results.mcap`` each."""
-    if len(inputs) == 1 and not output.is_dir():
-        return [output]
-    if not output.is_dir():
-        raise EventlogError(f"{output}: with several inputs, -o must be an existing directory")
-    names = [p.stem for p in inputs]
+def output_paths(inputs: Sequence[str | Path], output: str | Path) -> list[str | Path]:
+    """One input writes ``output``; several write ``<output>/<stem>.results.mcap`` each (``output`` a path or
+    an fsspec URL of a folder)."""
+    if is_url(output):
+        if len(inputs) == 1 and not output.endswith("/"):
+            return [output]
+        folder: str | Path = output.rstrip("/")
+    else:
+        folder = Path(output)
+        if len(inputs) == 1 and not folder.is_dir():
+            return [folder]
+        if not folder.is_dir():
+            raise EventlogError(f"{output}: with several inputs, -o must be an existing directory")
+    names = [Path(name_of(p)).stem for p in inputs]
     if len(set(names)) != len(names):
         raise EventlogError("several inputs share a file name; replay them into separate directories")
-    return [output / f"{name}.results.mcap" for name in names]
+    return [f"{folder}/{name}.results.mcap" if is_url(output) else Path(folder) / f"{name}.results.mcap"
+            for name in names]

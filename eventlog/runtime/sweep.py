@@ -19,6 +19,7 @@ import msgspec
 
 from eventlog.errors import EventlogError
 from eventlog.files.reader import LogReader
+from eventlog.files.storage import name_of
 from eventlog.runtime.batch import TaskOutcome
 from schemas import topics
 from schemas.laser import LaserEvaluation
@@ -78,7 +79,7 @@ def point_name(settings: Sequence[str]) -> str:
     return "_".join(re.sub(r"[^A-Za-z0-9._+-]+", "-", s.replace("=", "-")).strip("-") for s in settings) or "default"
 
 
-def evaluation_metrics(results: Path) -> dict[str, float]:
+def evaluation_metrics(results: str | Path) -> dict[str, float]:
     """The headline figures of a results file's evaluations: success rates, mean errors per grasp source."""
     metrics: dict[str, float] = {}
     with LogReader(results) as reader:
@@ -98,12 +99,13 @@ def summary(points: Sequence[tuple[str, ...]], outcomes: Sequence[TaskOutcome]) 
     for point in points:
         label = point_name(point)
         mine = [o for o in outcomes if o.task.label == label]
-        per_recording = {o.task.input.name: evaluation_metrics(o.task.output) for o in mine if o.result}
+        per_recording = {name_of(o.task.input): evaluation_metrics(o.task.output) for o in mine if o.result}
         names = sorted({k for m in per_recording.values() for k in m})
         means = {k: sum(m[k] for m in per_recording.values() if k in m) /
                  sum(1 for m in per_recording.values() if k in m) for k in names}
+        failed = {name_of(o.task.input): {"error": o.error, "tries": o.tries} for o in mine if not o.result}
         rows.append({"point": label, "settings": list(point), "metrics": means, "recordings": per_recording,
-                     "failed": {o.task.input.name: {"error": o.error, "tries": o.tries} for o in mine if not o.result}})
+                     "failed": failed})
     return {"points": rows, "tasks": len(outcomes), "failed": sum(1 for o in outcomes if not o.result)}
 
 
