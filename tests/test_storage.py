@@ -157,3 +157,11 @@ def test_the_replay_verb_reads_and_writes_fsspec_urls(cli, tmp_path: Path) -> No
         assert again.summary.messages == ref.summary.messages  # provenance names its own input
     assert "already exists" in cli("replay", "memory://recordings/laser.mcap", "-o",
                                    "memory://results/laser.results.mcap").one_line_error()
+
+
+def test_a_sweep_reads_its_recordings_from_urls(cli, tmp_path: Path) -> None:
+    laser = REPO / "recordings" / "laser.mcap"
+    fsspec.filesystem("memory").pipe("/sweep/laser.mcap", laser.read_bytes())
+    cli("sweep", "memory://sweep/laser.mcap", "--grid", "laser.grasp.min_points=20,40", "-o", tmp_path).ok()
+    report = json.loads((tmp_path / "sweep.json").read_text())
+    assert [sorted(row["recordings"]) for row in report["points"]] == [["laser.mcap"], ["laser.mcap"]]

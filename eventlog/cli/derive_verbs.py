@@ -75,7 +75,8 @@ def replay(
 
 @app.command()
 def sweep(
-    inputs: Annotated[list[Path], typer.Argument(help="Recordings to replay at every grid point.")],
+    inputs: Annotated[list[str], typer.Argument(help="Recordings to replay at every grid point (paths or "
+                                                "fsspec URLs).")],
     grid: Annotated[list[str], typer.Option("--grid", help="consumer.param=v1,v2,... (repeatable; the grid is "
                                             "the product of its lines).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Directory for results and the summary.")],
@@ -88,12 +89,13 @@ def sweep(
 ) -> None:
     """Replay recordings at every point of a grid of consumer settings; a summary table (JSON, plot)."""
     from eventlog.cli.progress import event_progress
+    from eventlog.files.storage import name_of
     from eventlog.runtime.replay import check_inputs_agree
     from eventlog.runtime.sweep import grid_points, parse_grid, point_name, summary, write_summary
 
     at_least("--jobs", jobs, 1)
     topics, messages = check_inputs_agree(inputs)
-    if len({p.name for p in inputs}) != len(inputs):
+    if len({name_of(p) for p in inputs}) != len(inputs):
         raise EventlogError("several inputs share a file name; sweep them separately")
     if output.exists() and not output.is_dir():
         raise EventlogError(f"{output}: -o must be a directory")
@@ -103,8 +105,8 @@ def sweep(
         specs = _specs(topics, consumers, [*(settings or []), *point])
         directory = output / point_name(point)
         directory.mkdir(parents=True, exist_ok=True)
-        tasks += [_task(i, directory / f"{i.stem}.results.mcap", specs, point_name(point), force, inputs, simulate)
-                  for i in inputs]
+        tasks += [_task(i, directory / f"{Path(name_of(i)).stem}.results.mcap", specs, point_name(point), force,
+                        inputs, simulate) for i in inputs]
     with event_progress(messages * len(points), "sweep") as advance:
         outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
     report = summary(points, outcomes)
