@@ -104,9 +104,19 @@ def test_a_snapshot_writes_the_last_seconds_on_a_zenoh_query_and_refuses_an_empt
     _publish(bus, recorder, 10, first=10)  # the first ten are older than the buffer keeps
     ok, reply = _query(connector, "snapshot")
     assert ok and reply == {"file": str(tmp_path / "snap_0.mcap"), "messages": 11}
+    time.sleep(0.6)
+    _publish(bus, recorder, 10, first=20)
+    time.sleep(0.6)
+    _publish(bus, recorder, 10, first=30)  # 20-29 fall out of the buffer: no loss, only outside the window
+    ok, reply = _query(connector, "snapshot")  # a second file: no gap counted after the first file's last seq
+    assert ok and reply["file"] == str(tmp_path / "snap_1.mcap")
     recorder.stop()
-    assert recorder.files == [tmp_path / "snap_0.mcap"]
+    assert recorder.files == [tmp_path / "snap_0.mcap", tmp_path / "snap_1.mcap"]
     assert sequences(tmp_path / "snap_0.mcap")[topics.LASER_SAMPLE] == list(range(10, 20))
+    assert sequences(tmp_path / "snap_1.mcap")[topics.LASER_SAMPLE] == list(range(30, 40))
+    with LogReader(tmp_path / "snap_1.mcap") as reader:
+        recording = next(m for m in reader.contents.metadata if m.name == RECORDING_METADATA).metadata
+    assert json.loads(recording[topics.LASER_SAMPLE])["gaps"] == 0
 
 
 def test_start_paused_records_nothing_until_resumed_over_zenoh(bus, tmp_path: Path) -> None:

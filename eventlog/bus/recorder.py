@@ -278,6 +278,9 @@ class Recorder:
                                                   f"{self.plan.snapshot_s:g} s"}
         else:
             self._open_file()
+            # a snapshot file stands alone: its first sample of a topic is no gap after the previous file's last
+            self._last_seq.clear()
+            self._pending_drops.clear()
             count = len(self._ring)
             for sample in self._ring:
                 self._write(sample)
