@@ -65,3 +65,20 @@ def test_a_bad_option_is_one_line_and_exit_2(cli, files: dict[str, str], args: l
 
 def _key(arg: str, files: dict[str, str]) -> tuple[str, str]:
     return next(((k, v) for k, v in files.items() if k in arg), ("\0", ""))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["play", "{log}", "--delay", "1e300"], "--delay must be at most"),
+    (["play", "{log}", "--playback-duration", "1e300"], "--playback-duration must be at most"),
+    (["play", "{log}", "--clock", "1e-300"], "--clock must be >= 0.001"),
+    (["play", "{log}", "--clock", "1e300"], "--clock must be at most"),
+    (["filter", "{log}", "-o", "{out}", "--start", "1e300"], "--start must be at most"),
+    (["filter", "{log}", "-o", "{out}", "--end", "inf"], "--end must be a finite number"),
+    (["diff", "{log}", "{log}", "--rtol", "inf"], "--rtol must be a finite number"),
+    (["diff", "{log}", "{log}", "--atol", "nan"], "--atol must be a finite number"),
+])
+def test_huge_and_infinite_play_filter_and_diff_options_are_one_line_errors(cli, tmp_path: Path, args: list[str],
+                                                                            message: str) -> None:
+    log = write_log(tmp_path / "log.mcap", stream(20, 10_000_000))
+    given = [a.format(log=log, out=tmp_path / "out.mcap") for a in args]
+    assert message in cli(*given).one_line_error()

@@ -23,6 +23,7 @@ from eventlog.cli.options import (
     app,
     at_least,
     consumer_names,
+    finite,
     port_number,
     session_args,
     stop_after,
@@ -200,8 +201,8 @@ def diff(
     from eventlog.runtime.diff import Tolerance, diff_logs, to_json
     from eventlog.runtime.diff_report import REPORTS, render
 
-    at_least("--rtol", rtol, 0)
-    at_least("--atol", atol, 0)
+    at_least("--rtol", finite("--rtol", rtol), 0)
+    at_least("--atol", finite("--atol", atol), 0)
     if (report_kind is None) != (report_file is None):
         raise EventlogError("--report and -o go together: --report junit|markdown -o FILE")
     if report_kind is not None and report_kind not in REPORTS:

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from eventlog.cli.console import out
-from eventlog.cli.options import app, at_least, finite
+from eventlog.cli.options import MAX_DURATION_S, app, within
 from eventlog.files.writer import CHUNK_BYTES
 
 Output = Annotated[Path, typer.Option("-o", "--output", help="MCAP file to write.")]
@@ -41,7 +41,7 @@ def filter_log(
     """Copy a log keeping only some topics and a time window (like ``ros2 bag convert`` with filters)."""
     for name, value in (("--start", start), ("--end", end)):
         if value is not None:
-            at_least(name, finite(name, value), 0)
+            within(name, value, 0.0, MAX_DURATION_S, unit=" s")
     _rewrite([file], output, compression, chunk_bytes, force, topics, start, end)
 
 

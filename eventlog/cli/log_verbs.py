@@ -14,6 +14,7 @@ from rich.table import Table
 from eventlog.cli.console import err, human_bytes, out
 from eventlog.cli.options import (
     CONNECT_TIMEOUT_S,
+    MAX_DURATION_S,
     ConfigFile,
     Connect,
     Listen,
@@ -32,6 +33,8 @@ from eventlog.files.writer import CHUNK_BYTES
 
 MIN_RATE, MAX_RATE = 1e-3, 1e6
 """The range of ``play --rate`` besides 0 (as fast as possible)."""
+MIN_CLOCK_HZ, MAX_CLOCK_HZ = 1e-3, 1e4
+"""The range of ``play --clock`` besides 0 (no clock)."""
 
 if TYPE_CHECKING:
     from eventlog.bus.recorder import Recorder
@@ -196,10 +199,11 @@ def play(
     if rate != 0:  # 0: as fast as possible
         within("--rate", rate, MIN_RATE, MAX_RATE, limit="a speed factor between 1/1000 and a million")
     at_least("--start", finite("--start", start), 0)
-    at_least("--delay", finite("--delay", delay), 0)
-    at_least("--clock", finite("--clock", clock), 0)
+    within("--delay", delay, 0.0, MAX_DURATION_S, unit=" s")
+    if clock != 0:  # 0: no clock
+        within("--clock", clock, MIN_CLOCK_HZ, MAX_CLOCK_HZ, unit=" Hz", limit="a clock rate a timer can keep")
     if playback_duration is not None:
-        at_least("--playback-duration", finite("--playback-duration", playback_duration), 0)
+        within("--playback-duration", playback_duration, 0.0, MAX_DURATION_S, unit=" s")
     options = PlayOptions(rate=rate, topics=topics, start_s=start, duration_s=playback_duration, delay_s=delay,
                           loop=loop, remap=parse_remap(remap or []), start_paused=start_paused, clock_hz=clock)
     zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
