@@ -178,6 +178,7 @@ class Player:
 
     def run(self) -> int:
         """Publish until the end (or forever with ``loop``) or until stopped; return the messages published."""
+        clock: tuple[threading.Event, threading.Thread] | None = None
         try:
             if self.options.delay_s and self.stop_event.wait(self.options.delay_s):
                 return self.sent
@@ -196,10 +197,12 @@ class Player:
                     self._position_ns, self._anchor = self._start_ns(), None
             if not warned and self.sent:
                 self._warn_if_unheard()
-            if clock is not None:
-                clock.set()
             return self.sent
         finally:
+            if clock is not None:  # the clock stops and is joined before the session can close under it
+                done, thread = clock
+                done.set()
+                thread.join()
             self.close()
 
     def _messages(self) -> Iterator[LogMessage]:
@@ -268,7 +271,7 @@ class Player:
                                  f"(after {NO_SUBSCRIBER_GRACE_S:g} s)")
         return True
 
-    def _start_clock(self) -> threading.Event | None:
+    def _start_clock(self) -> tuple[threading.Event, threading.Thread] | None:
         if not self.options.clock_hz:
             return None
         done = threading.Event()
@@ -282,8 +285,9 @@ class Player:
                 publisher.put(str(now).encode())
             publisher.undeclare()
 
-        threading.Thread(target=tick, name="eventlog-clock", daemon=True).start()
-        return done
+        thread = threading.Thread(target=tick, name="eventlog-clock", daemon=True)
+        thread.start()
+        return done, thread
 
     def close(self) -> None:
         for queryable in self._queryables:

@@ -274,8 +274,10 @@ def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenari
     started = time.monotonic()
     try:
         if loop is not None:
-            nodes = [_Node("consumers", build_graph(loop.specs), endpoints[1], endpoints[:1], loop.published),
-                     _Node("robots", ConsumerGraph(loop.drivers), endpoints[2], endpoints[:2])]  # type: ignore[arg-type]
+            # one at a time: if the second cannot start, the first is already in ``nodes`` to be stopped
+            nodes.append(_Node("consumers", build_graph(loop.specs), endpoints[1], endpoints[:1], loop.published))
+            nodes.append(_Node("robots", ConsumerGraph(loop.drivers), endpoints[2],  # type: ignore[arg-type]
+                               endpoints[:2]))
         recorder_session = open_session([], endpoints)
         try:
             flow = FlowControl(producer_session)
@@ -300,6 +302,11 @@ def record_session(events: Iterator[tuple[str, Event]], output: Path, *, scenari
                 report.recorded = recorder.stop()
         finally:
             recorder_session.close()
+    except EventlogError as e:
+        errors = [n.error for n in nodes if n.error]
+        if errors:  # a live node failed first: its error, not the producers' wait for it, is the cause
+            raise EventlogError("; ".join(errors)) from e
+        raise
     finally:
         for node in nodes:
             node.close()
