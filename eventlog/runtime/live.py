@@ -9,37 +9,13 @@ from collections.abc import Sequence
 import zenoh
 
 from consumers import ConsumerGraph
-from eventlog.bus.session import KEY_ROOT, EventPublisher, schema_of, seq_of_sample
-from eventlog.files.codec import PROTOBUF, decode
+from eventlog.bus.samples import Received, decoded, received
+from eventlog.bus.session import KEY_ROOT, EventPublisher
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from schemas import Event
 
 READY_PREFIX = "_eventlog/ready"
 """A live graph declares a liveliness token ``_eventlog/ready/<name>`` once its subscribers are in place."""
-
-Received = tuple[str, str, str, int | None, bytes]
-"""(topic, encoding, schema, seq, payload) of a sample; seq None for a protobuf sample without its attachment."""
-
-
-def received(sample: zenoh.Sample) -> Received:
-    """What decoding a sample needs, taken off it in the subscriber's callback."""
-    encoding, schema = schema_of(sample.encoding)
-    try:
-        seq = seq_of_sample(sample) if encoding == PROTOBUF else 0
-    except ValueError:
-        seq = None
-    return str(sample.key_expr), encoding, schema, seq, sample.payload.to_bytes()
-
-
-def decoded(sample: Received) -> Event | None:
-    """The event of a received sample, or None when it does not decode as one."""
-    _, encoding, schema, seq, payload = sample
-    try:
-        event = None if seq is None else decode(schema, payload, encoding, seq)
-    except ValueError:  # msgspec.DecodeError is one
-        return None
-    return event if isinstance(event, Event) else None
-
 
 def run_live(session: zenoh.Session, specs: Sequence[ConsumerSpec], stop: threading.Event) -> dict[str, int]:
     """Feed the graph every event on its input topics until ``stop``; return counts in and out."""

@@ -25,10 +25,11 @@ import zenoh
 
 from consumers import ConsumerGraph
 from eventlog.bus.recorder import PROGRESS_KEY, Recorder, TopicStats
+from eventlog.bus.samples import decoded, received
 from eventlog.bus.session import EventPublisher, ZenohArgs, free_endpoint, open_session
 from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph
-from eventlog.runtime.live import READY_PREFIX, decoded, received, serve
+from eventlog.runtime.live import READY_PREFIX, serve
 from producers.robots import Driver
 from schemas import Event
 

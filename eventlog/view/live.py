@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import zenoh
 
-from eventlog.bus.session import KEY_ROOT, schema_of, seq_of_sample
-from eventlog.files.codec import PROTOBUF, decodable, decode
+from eventlog.bus.samples import Received, decoded, received
+from eventlog.bus.session import KEY_ROOT
+from eventlog.files.codec import decodable
 from eventlog.files.reader import LogMessage
 from eventlog.view.drawing import Drawer, DrawStats, selected
-from schemas import Event
 
 FLUSH_SECONDS = 0.25
 """Batched rows reach the viewer at least this often."""
@@ -39,20 +39,14 @@ def watch(session: zenoh.Session, drawer: Drawer, stop: threading.Event, topics:
     """Draw every event published under ``eventlog/**`` (only ``topics``, names or shell patterns, when given)
     until ``stop`` is set; then draw what was held back and return the counts. ``on_ready`` is called once
     the subscription is declared."""
-    inbox: queue.Queue[tuple[str, str, str, bytes, int | None]] = queue.Queue(MAX_QUEUED)
+    inbox: queue.Queue[Received] = queue.Queue(MAX_QUEUED)
     stats = LiveStats()
 
     def take(sample: zenoh.Sample) -> None:
-        topic = str(sample.key_expr)
-        if not selected(topic, topics):
+        if not selected(str(sample.key_expr), topics):
             return
-        encoding, schema = schema_of(sample.encoding)
         try:
-            seq = seq_of_sample(sample) if encoding == PROTOBUF else 0
-        except ValueError:
-            seq = None
-        try:
-            inbox.put_nowait((topic, encoding, schema, sample.payload.to_bytes(), seq))
+            inbox.put_nowait(received(sample))
         except queue.Full:
             stats.dropped += 1
 
@@ -63,7 +57,7 @@ def watch(session: zenoh.Session, drawer: Drawer, stop: threading.Event, topics:
         flushed = time.monotonic()
         while not stop.is_set():
             try:
-                drawer.show(message(*inbox.get(timeout=FLUSH_SECONDS), drawer.scene.stamp_ns))
+                drawer.show(message(inbox.get(timeout=FLUSH_SECONDS), drawer.scene.stamp_ns))
             except queue.Empty:
                 pass
             if time.monotonic() - flushed >= FLUSH_SECONDS:
@@ -72,22 +66,18 @@ def watch(session: zenoh.Session, drawer: Drawer, stop: threading.Event, topics:
     finally:
         subscriber.undeclare()
     while not inbox.empty():
-        drawer.show(message(*inbox.get_nowait(), drawer.scene.stamp_ns))
+        drawer.show(message(inbox.get_nowait(), drawer.scene.stamp_ns))
     drawer.finish()
     stats.messages, stats.drawn, stats.as_text = drawer.stats.messages, drawer.stats.drawn, drawer.stats.as_text
     return stats
 
 
-def message(topic: str, encoding: str, schema: str, payload: bytes, seq: int | None, last_ns: int) -> LogMessage:
+def message(sample: Received, last_ns: int) -> LogMessage:
     """A received sample as a log message at its header stamp, decoded when it can be (else at ``last_ns``, the
-    latest stamp shown, and left for the drawer to report). ``seq`` is that of its attachment (None: missing)."""
-    event = None
-    if decodable(schema, encoding) and seq is not None:
-        try:
-            event = decode(schema, payload, encoding, seq)
-        except ValueError:
-            event = None
-    if isinstance(event, Event):
+    latest stamp shown, and left for the drawer to report)."""
+    topic, encoding, schema, _, payload = sample
+    event = decoded(sample) if decodable(schema, encoding) else None
+    if event is not None:
         return LogMessage(topic, schema, event.header.stamp_ns, event.header.stamp_ns, event.header.seq, payload,
                           encoding, event)
     return LogMessage(topic, schema, last_ns, last_ns, 0, payload, encoding)
