@@ -108,6 +108,7 @@ def test_a_snapshot_writes_the_last_seconds_on_a_zenoh_query_and_refuses_an_empt
     _publish(bus, recorder, 10, first=20)
     time.sleep(0.6)
     _publish(bus, recorder, 10, first=30)  # 20-29 fall out of the buffer: no loss, only outside the window
+    time.sleep(0.15)  # _publish's count includes 20-29 still in the ring until 30-39 push them out: let all arrive
     ok, reply = _query(connector, "snapshot")  # a second file: no gap counted after the first file's last seq
     assert ok and reply["file"] == str(tmp_path / "snap_1.mcap")
     recorder.stop()
