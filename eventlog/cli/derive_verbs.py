@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -57,7 +57,6 @@ def replay(
     simulate: Simulate = False,
 ) -> None:
     """Rebuild every derived result of recordings through the consumer graph into results MCAP files."""
-    from eventlog.cli.progress import event_progress
     from eventlog.runtime.replay import check_inputs_agree, output_paths
 
     at_least("--jobs", jobs, 1)
@@ -65,8 +64,7 @@ def replay(
     outputs = output_paths(inputs, output)
     specs = _specs(topics, consumers, settings or [])
     tasks = [_task(i, o, specs, "", force, inputs, simulate) for i, o in zip(inputs, outputs)]
-    with event_progress(messages, "replay") as advance:
-        outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
+    outcomes = _run(tasks, jobs, cluster, messages, "replay")
     for o in outcomes:
         if o.result:
             out.print(f"{o.result.input}: {o.result.events_in} events in, {o.result.events_out} derived "
@@ -89,7 +87,6 @@ def sweep(
     simulate: Simulate = False,
 ) -> None:
     """Replay recordings at every point of a grid of consumer settings; a summary table (JSON, plot)."""
-    from eventlog.cli.progress import event_progress
     from eventlog.files.storage import name_of
     from eventlog.runtime.replay import check_inputs_agree
     from eventlog.runtime.sweep import grid_points, parse_grid, point_name, summary, write_summary
@@ -108,8 +105,7 @@ def sweep(
         directory.mkdir(parents=True, exist_ok=True)
         tasks += [_task(i, directory / f"{Path(name_of(i)).stem}.results.mcap", specs, point_name(point), force,
                         inputs, simulate) for i in inputs]
-    with event_progress(messages * len(points), "sweep") as advance:
-        outcomes = _run(tasks, jobs, cluster, lambda o: advance(o.result.events_in if o.result else 0))
+    outcomes = _run(tasks, jobs, cluster, messages * len(points), "sweep")
     report = summary(points, outcomes)
     json_path, png_path = write_summary(report, output)
     table = Table("point", "metrics (mean over recordings)", "failed")
@@ -138,14 +134,15 @@ def _task(input_path: str | Path, output: str | Path, specs: tuple[ConsumerSpec,
     return ReplayTask(input_path, output, specs, label, force, simulate)
 
 
-def _run(tasks: list[ReplayTask], jobs: int, cluster: str | None,
-         done: Callable[[TaskOutcome], None]) -> list[TaskOutcome]:
+def _run(tasks: list[ReplayTask], jobs: int, cluster: str | None, messages: int, what: str) -> list[TaskOutcome]:
+    """Run the tasks locally or on the cluster behind a progress bar of the ``messages`` they read."""
+    from eventlog.cli.progress import event_progress
     from eventlog.runtime.batch import check_address, executor, run_tasks
 
     if cluster is not None:
         check_address(cluster)
-    with executor(jobs, cluster) as pool:
-        return run_tasks(tasks, pool, done=done)
+    with event_progress(messages, what) as advance, executor(jobs, cluster) as pool:
+        return run_tasks(tasks, pool, done=lambda o: advance(o.result.events_in if o.result else 0))
 
 
 def _fail_on(outcomes: list[TaskOutcome]) -> None:
