@@ -95,10 +95,9 @@ def _cast(client_id: int, origin: np.ndarray, directions: np.ndarray) -> tuple[n
         d = directions[i:i + batch]
         starts = np.broadcast_to(origin, d.shape)
         hits = pb.rayTestBatch(starts.tolist(), (origin + MAX_RANGE * d).tolist(), physicsClientId=client_id)
-        for k, hit in enumerate(hits):
-            if hit[0] >= 0:
-                ranges[i + k] = hit[2] * MAX_RANGE
-                normals[i + k] = hit[4]
+        hit = np.array([h[0] >= 0 for h in hits])
+        ranges[i:i + len(d)] = np.where(hit, np.array([h[2] for h in hits]) * MAX_RANGE, 0.0)
+        normals[i:i + len(d)] = np.where(hit[:, None], np.array([h[4] for h in hits]), 0.0)
     return ranges, normals
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 
 class CausalLowPass:
@@ -19,6 +18,8 @@ class CausalLowPass:
         if not (order >= 1 and 0.0 < cutoff < 1.0):
             raise ValueError(f"a Butterworth low-pass needs order >= 1 and a cut-off between 0 and 1, "
                              f"not order {order}, cut-off {cutoff}")
+        from scipy import signal  # here, not at the top: scipy.signal takes 1.4 s to import, the laser needs none
+
         b, a = signal.butter(order, cutoff)
         if not np.all(np.abs(np.roots(a)) < 1.0):
             raise ValueError(f"a Butterworth low-pass of order {order} with cut-off {cutoff} is numerically "

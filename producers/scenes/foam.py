@@ -42,6 +42,8 @@ POISSON = 0.3
 RESTING_LOCK = 1e3
 """How firmly (in the foam's masses) a contact of the foam with another body holds it in the implicit step."""
 _EPS = 1e-7
+_NEAR_MARGIN = 1e-6
+"""Slack of the bounding-sphere test, m, far above the rounding of the boxes' frames."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,23 @@ class _Box:
     centre: np.ndarray
     rotation: np.ndarray
     half: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Boxes:
+    """Boxes stacked for vectorised tests: centres (P, 3), rotations (P, 3, 3), half extents (P, 3)."""
+
+    centres: np.ndarray
+    rotations: np.ndarray
+    halves: np.ndarray
+    reach: np.ndarray
+    """Each box's bounding-sphere radius (P,)."""
+
+    @classmethod
+    def of(cls, boxes: Sequence[_Box]) -> _Boxes:
+        halves = np.array([b.half for b in boxes])
+        return cls(np.array([b.centre for b in boxes]), np.array([b.rotation for b in boxes]), halves,
+                   np.linalg.norm(halves, axis=1))
 
 
 def _rotation(quaternion: Sequence[float]) -> np.ndarray:
@@ -118,6 +137,7 @@ class FoamContact:
         self.client, self.foam, self.softness, self.friction = client, foam, softness, friction
         self.parts = [_Box(np.asarray(p.pos, dtype=float), _rotation(pb.getQuaternionFromEuler(p.rpy)),
                            np.asarray(p.dims, dtype=float)) for p in parts]
+        self.outline = _Boxes.of(self.parts)
         dynamics = pb.getDynamicsInfo(foam, -1, physicsClientId=client)
         self.mass, self.inertia = dynamics[0], np.asarray(dynamics[2])
         engine = pb.getPhysicsEngineParameters(physicsClientId=client)
@@ -141,8 +161,9 @@ class FoamContact:
         for finger in self.fingers:
             if finger.body == body:
                 box = self._in_foam(finger, foam_at, foam_rot)[0]
-                if any(_overlap(box.rotation.T @ (part.centre - box.centre), box.rotation.T @ part.rotation, box.half,
-                                part.half) for part in self.parts):
+                if self._near(box) and any(_overlap(box.rotation.T @ (part.centre - box.centre),
+                                                    box.rotation.T @ part.rotation, box.half, part.half)
+                                           for part in self.parts):
                     return True
         return False
 
@@ -153,6 +174,13 @@ class FoamContact:
         link_at, link_rot = np.asarray(state[0]), _rotation(state[1])
         rot, centre = link_rot @ finger.box.rotation, link_at + link_rot @ finger.box.centre
         return _Box(foam_rot.T @ (centre - foam_at), foam_rot.T @ rot, finger.box.half), state
+
+    def _near(self, box: _Box) -> bool:
+        """Whether ``box`` (in the foam's frame) may reach into a part: their bounding spheres meet. A finger not
+        near is neither in the outline nor has a cell inside it, so the exact tests are skipped."""
+        outline = self.outline
+        gap = np.linalg.norm(outline.centres - box.centre, axis=1) - outline.reach - np.linalg.norm(box.half)
+        return bool(np.any(gap < _NEAR_MARGIN))
 
     def touching(self, body: int, link: int | None = None) -> bool:
         """Whether a finger of ``body`` (``link``, or any) presses on the foam since the last step."""
@@ -217,9 +245,13 @@ class FoamContact:
         """The finger's cells pressing the foam now, their springs (anchors updated) and dampers; None when none
         presses."""
         box, state = self._in_foam(finger, foam_at, foam_rot)
+        if not self._near(box):
+            finger.anchors[:] = np.nan
+            finger.touching = False
+            return None
         local, local_normals, areas, faces = finger.cells
         cells, normals = box.centre + local @ box.rotation.T, local_normals @ box.rotation.T
-        inside = _inside(cells, self.parts)
+        inside = _inside(cells, self.outline)
         finger.anchors[~inside] = np.nan
         new = inside & np.isnan(finger.anchors[:, 0])
         finger.anchors[new] = cells[new]
@@ -232,7 +264,7 @@ class FoamContact:
         if not finger.touching:
             return None
         cells, normals, depth, faces = cells[pressed], normals[pressed], depth[pressed], faces[pressed]
-        chord = _union_exit(cells, -normals, self.parts) + _union_exit(cells, normals, self.parts)
+        chord = _union_exit(cells, -normals, self.outline) + _union_exit(cells, normals, self.outline)
         column = 0.5 * np.bincount(faces, chord, 6)[faces] / np.bincount(faces, None, 6)[faces]
         k = self.softness.modulus_pa * areas[pressed] / column
         k_shear = k / (2.0 * (1.0 + POISSON))
@@ -297,31 +329,30 @@ def _overlap(centre: np.ndarray, rot: np.ndarray, half_a: np.ndarray, half_b: np
     return bool(np.all(np.abs(axes @ centre) < reach))
 
 
-def _inside(points: np.ndarray, parts: Sequence[_Box]) -> np.ndarray:
+def _inside(points: np.ndarray, boxes: _Boxes) -> np.ndarray:
     """Whether each point (N, 3) is in the union of the boxes."""
-    inside = np.zeros(len(points), dtype=bool)
-    for part in parts:
-        inside |= np.all(np.abs((points - part.centre) @ part.rotation) < part.half, axis=1)
-    return inside
+    local = np.matmul(points[None] - boxes.centres[:, None, :], boxes.rotations)
+    return np.any(np.all(np.abs(local) < boxes.halves[:, None, :], axis=2), axis=0)
 
 
-def _union_exit(points: np.ndarray, directions: np.ndarray, parts: Sequence[_Box]) -> np.ndarray:
+def _union_exit(points: np.ndarray, directions: np.ndarray, boxes: _Boxes) -> np.ndarray:
     """How far each point (N, 3) goes along its direction (N, 3) before it leaves the union of the boxes (0 when
-    it starts outside)."""
+    it starts outside): from box to box, each step to the farthest exit of the boxes the point is in."""
     travelled = np.zeros(len(points))
     active = np.ones(len(points), dtype=bool)
-    for _ in range(len(parts) + 1):
-        at = points + travelled[:, None] * directions
-        step = np.zeros(len(points))
-        for part in parts:
-            local = (at - part.centre) @ part.rotation
-            heading = directions @ part.rotation
-            inside = np.all(np.abs(local) < part.half + _EPS, axis=1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                bounds = np.where(np.abs(heading) > 1e-12, (np.sign(heading) * part.half - local) / heading, np.inf)
-            step = np.where(inside, np.maximum(step, bounds.min(axis=1)), step)
-        active &= step > 0.0
-        if not active.any():
-            break
-        travelled += np.where(active, step + _EPS, 0.0)
+    heading = np.matmul(directions[None], boxes.rotations)
+    crossing = np.abs(heading) > 1e-12
+    wall = np.sign(heading) * boxes.halves[:, None, :]
+    margin = boxes.halves[:, None, :] + _EPS
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(len(boxes.centres) + 1):
+            at = points + travelled[:, None] * directions
+            local = np.matmul(at[None] - boxes.centres[:, None, :], boxes.rotations)
+            inside = np.all(np.abs(local) < margin, axis=2)
+            bounds = np.where(crossing, (wall - local) / heading, np.inf).min(axis=2)
+            step = np.maximum(np.max(np.where(inside, bounds, -np.inf), axis=0), 0.0)
+            active &= step > 0.0
+            if not active.any():
+                break
+            travelled += np.where(active, step + _EPS, 0.0)
     return np.where(travelled > 0.0, np.maximum(travelled - _EPS, 0.0), 0.0)
