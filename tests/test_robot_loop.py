@@ -14,7 +14,8 @@ from eventlog.runtime.replay import replay_file
 from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
 from schemas import TaskResult, TrialStart, topics
 
-ARGS = ScenarioArgs("laser", seed=5, start_ns=1_700_000_000 * 10**9)
+ARGS = ScenarioArgs("laser", seed=5, objects="ABGI", start_ns=1_700_000_000 * 10**9)
+"""A session of four objects, three of which the developer tries twice."""
 COMMANDS = [topics.MOBILE_BASE_GOAL, topics.MOBILE_TRAJECTORY, topics.MOBILE_GRIPPER_COMMAND, topics.LASER_RESULT]
 """What the live planner put on the bus; its upstream consumers' outputs stay inside the live graph."""
 
@@ -40,11 +41,14 @@ def test_the_recording_holds_commands_and_what_the_robot_reported_trial_after_tr
     starts = [e for _, e in events if isinstance(e, TrialStart)]
     done = {e.trial: e.header.stamp_ns for _, e in events if isinstance(e, TaskResult)}
     # one developer trial per object, two attempts on A, G and I (trial and error)
-    assert len(starts) == 15 and len([1 for t, _ in events if t == topics.LASER_RESULT]) == 15
+    assert len(starts) == 7 and len([1 for t, _ in events if t == topics.LASER_RESULT]) == 7
+    assert [s.object_id for s in starts if s.attempt == 0] == list(ARGS.objects)
     assert [s.object_id for s in starts if s.attempt == 1] == ["A", "G", "I"]
-    assert len(done) >= 12 and sum(1 for t, _ in events if t == topics.MOBILE_JOINTS) > 1000
+    assert len(done) >= 4 and sum(1 for t, _ in events if t == topics.MOBILE_JOINTS) > 500
     with LogReader(recording) as reader:
         assert topics.LASER_GRASP not in {c.topic for c in reader.contents.channels.values()}
+        (session,) = [m.metadata for m in reader.contents.metadata if m.name == "session"]
+        assert session["objects"] == ARGS.objects
     for before, after in zip(starts, starts[1:]):  # the next trial starts once the robot is done
         assert done.get(before.trial, 0) < after.header.stamp_ns
 

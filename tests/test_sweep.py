@@ -14,10 +14,12 @@ from eventlog.runtime import batch
 from eventlog.runtime.batch import ReplayTask, executor, run_tasks
 from eventlog.runtime.consumer_specs import parse_settings, specs_for
 from eventlog.runtime.replay import ReplayResult, replay_file
+from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
 from eventlog.runtime.sweep import grid_points, parse_grid, point_name
 
 GOLDEN = Path(__file__).resolve().parents[1] / "recordings" / "teach-2b.mcap"
 GRID = "teach.var.seed=0,3"
+GOLDEN_START_NS = 1_797_638_400 * 10**9
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +122,9 @@ def test_the_grid_is_the_product_of_its_lines_and_bounded() -> None:
 
 def test_a_laser_sweep_with_simulate_runs_the_robots_on_each_settings_commands(cli, tmp_path: Path) -> None:
     """The simulated robots answer each grid point's commands: a grasp region too strict to fit fails."""
-    laser = GOLDEN.with_name("laser.mcap")
+    laser = tmp_path / "laser.mcap"
+    report = record_scenario(ScenarioArgs("laser", seed=21, objects="BC", start_ns=GOLDEN_START_NS), laser)
+    assert not report.producer_error
     cli("sweep", laser, "--grid", "laser.grasp.min_points=20,230", "--simulate", "-o", tmp_path).ok()
     report = json.loads((tmp_path / "sweep.json").read_text())
     lenient, strict = (row["metrics"]["developer_success_rate"] for row in report["points"])

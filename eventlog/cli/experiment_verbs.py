@@ -42,22 +42,26 @@ def experiment_laser(
     seed: Annotated[int, typer.Option(help="Scenario seed (the first one with --seeds).")] = 0,
     seeds: Annotated[int, typer.Option(help="Run the seeds seed .. seed + N - 1 and report the spread over them.")] = 1,
     users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
+    objects: Annotated[str, typer.Option(help="The objects to drag, as letters of A-L (the paper's twelve).")
+                       ] = "ABCDEFGHIJKL",
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:
     """Laser one-drag: record, replay, and print per-object grasp success beside the paper's, with intervals."""
     from eventlog.experiments.laser import run_seeds
     from eventlog.experiments.run import check_seeds, output_directory
+    from eventlog.runtime.scenarios import ALL_OBJECTS
 
     check_seeds(seeds)
-    _check_scenario("laser", seed, {"users": users})
-    directory = output_directory(output, _default_directory("laser", seed, seeds, f"u{users}"), force=force)
-    run_seeds(seed, seeds, users, directory)
+    _check_scenario("laser", seed, {"users": users, "objects": objects})
+    tail = f"u{users}" + ("" if objects == ALL_OBJECTS else f"-{objects}")
+    directory = output_directory(output, _default_directory("laser", seed, seeds, tail), force=force)
+    run_seeds(seed, seeds, users, directory, objects)
     out.print(f"written to {directory}/: laser.mcap, laser.results.mcap, laser-experiment.json, laser-experiment.png"
               + (" per seed-S/ directory" if seeds > 1 else "") + ", laser-seeds.json")
 
 
-def _check_scenario(scenario: str, seed: int, given: dict[str, int | None]) -> None:
+def _check_scenario(scenario: str, seed: int, given: dict[str, int | bool | str | None]) -> None:
     """Refuse the scenario's options before any output is made."""
     from eventlog.runtime.scenarios import ScenarioArgs
 

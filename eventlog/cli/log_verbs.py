@@ -59,6 +59,8 @@ def record(
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     buttons: Annotated[int | None, typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
     users: Annotated[int | None, typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
+    objects: Annotated[str | None, typer.Option(help="Laser: the objects to drag, as letters of A-L "
+                                                "(default all twelve).")] = None,
     full_rate: Annotated[bool, typer.Option("--full-rate", help="Teach: the Kinect at 30 Hz for the whole trial, "
                                             "as a real session records it.")] = False,
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,
@@ -100,7 +102,8 @@ def record(
     if scenario is not None:
         from eventlog.runtime.scenarios import ScenarioArgs, parse_start_time
 
-        given = {"trials": trials, "buttons": buttons, "users": users, "full_rate": full_rate or None}
+        given = {"trials": trials, "buttons": buttons, "users": users, "objects": objects,
+                 "full_rate": full_rate or None}
         start_ns = None if start_time is None else parse_start_time(start_time)
         if wanted or plan != FilePlan() or start_paused:
             raise EventlogError("--scenario records every topic into one file: it does not take --regex, --exclude, "

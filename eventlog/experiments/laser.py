@@ -28,7 +28,7 @@ from eventlog.cli.console import out  # noqa: E402
 from eventlog.errors import EventlogError  # noqa: E402
 from eventlog.experiments import laser_spread  # noqa: E402
 from eventlog.experiments.run import record_and_replay, seed_directories  # noqa: E402
-from eventlog.runtime.scenarios import ScenarioArgs  # noqa: E402
+from eventlog.runtime.scenarios import ALL_OBJECTS, ScenarioArgs  # noqa: E402
 from producers.scenes.objects import OBJECTS  # noqa: E402
 from schemas import topics  # noqa: E402
 from schemas.laser import LaserEvaluation, ObjectSuccess  # noqa: E402
@@ -38,9 +38,9 @@ FAILURE_WRAP = 80
 COLUMNS = ("object", "developer", "paper", "users", "paper users", "failures")
 
 
-def run(seed: int, users: int, directory: Path) -> dict[str, Any]:
-    """Run the experiment into ``directory``; print the table; return what went into the JSON."""
-    args = ScenarioArgs("laser", seed=seed, users=users)
+def run(seed: int, users: int, directory: Path, objects: str = ALL_OBJECTS) -> dict[str, Any]:
+    """Run the experiment on ``objects`` into ``directory``; print the table; return what went into the JSON."""
+    args = ScenarioArgs("laser", seed=seed, users=users, objects=objects)
     run_ = record_and_replay(args, directory, "laser")
     evaluations: dict[str, LaserEvaluation] = {e.population: e for e in run_.results_of(topics.LASER_EVALUATION)
                                                if isinstance(e, LaserEvaluation)}
@@ -62,11 +62,11 @@ def run(seed: int, users: int, directory: Path) -> dict[str, Any]:
     return report
 
 
-def run_seeds(seed: int, seeds: int, users: int, directory: Path) -> dict[str, Any]:
+def run_seeds(seed: int, seeds: int, users: int, directory: Path, objects: str = ALL_OBJECTS) -> dict[str, Any]:
     """``run`` for scenario seeds ``seed`` .. ``seed + seeds - 1`` (each in its own subdirectory when there
     are several), then the pooled per-object rates with intervals, into ``laser-seeds.json``."""
     pairs = seed_directories(seed, seeds, directory)
-    reports = [run(s, users, d) for s, d in pairs]
+    reports = [run(s, users, d, objects) for s, d in pairs]
     runs = [{k: msgspec.convert(v, LaserEvaluation) for k, v in r["evaluations"].items()} for r in reports]
     summary = laser_spread.spread(runs)
     laser_spread.print_spread(summary, [s for s, _ in pairs])

@@ -29,6 +29,7 @@ from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import specs_for
 from eventlog.runtime.recording import LiveLoop, RobotGate, SessionReport, record_session
 from eventlog.runtime.robots import drivers_for
+from producers.scenes.objects import OBJECTS
 from producers.sync import RobotSync
 from schemas import Event, GraspPoint, TrialStart, topics
 from schemas.conventions.clock import iso_utc, utc_ns
@@ -36,11 +37,15 @@ from schemas.conventions.clock import iso_utc, utc_ns
 SCENARIOS = ("teach", "laser")
 MAX_SIMULATED = 10_000
 """The most trials or users one scenario simulates."""
-FIELDS = {"teach": ("trials", "buttons", "frames_per_trial", "full_rate"), "laser": ("users",)}
-"""The arguments each scenario takes (the laser scenario runs every object A-L, so no trial count)."""
+FIELDS = {"teach": ("trials", "buttons", "frames_per_trial", "full_rate"), "laser": ("users", "objects")}
+"""The arguments each scenario takes (the laser scenario's trials are its objects and users, so no trial count)."""
+ALL_OBJECTS = "".join(OBJECTS)
+"""The laser scenario's objects by default: the paper's twelve, A to L."""
 ROBOT_LOOPS = {"laser": ("laser.planner", topics.MOBILE_JOINTS, topics.LASER_RESULT),
                "teach": ("teach.arm", topics.TEACH_ARM_JOINTS, topics.TEACH_ARM_RESULT)}
 """Per scenario: the robot's planner, the robot state a trial waits for at its start, the topic saying it is done."""
+_ADDED_LATER: dict[str, object] = {"full_rate": False, "objects": ALL_OBJECTS}
+"""Arguments the session metadata names only when they are not these defaults (sessions before them had none)."""
 LATEST_START = datetime(2200, 1, 1, tzinfo=UTC)
 """Stamps stay well inside int64 nanoseconds (up to 2262), which viewers' timelines use."""
 
@@ -57,11 +62,13 @@ class ScenarioArgs:
     frames_per_trial: int = 3
     full_rate: bool = False
     """Teach: the Kinect at 30 Hz for the whole trial (and the Leap at its rate), as a real session records."""
+    objects: str = ALL_OBJECTS
+    """Laser: the objects dragged, in this order (letters of the paper's A-L; each placed by its index here)."""
     start_ns: int = field(default_factory=time.time_ns)
     """UTC nanoseconds of simulated time 0: now, unless the session is recorded at a given start."""
 
     @classmethod
-    def from_options(cls, scenario: str, seed: int, given: dict[str, int | bool | None],
+    def from_options(cls, scenario: str, seed: int, given: dict[str, int | bool | str | None],
                      start_ns: int | None = None) -> ScenarioArgs:
         """Arguments from command-line options; one that the scenario does not take is refused."""
         if scenario in FIELDS:
@@ -86,6 +93,10 @@ class ScenarioArgs:
             raise EventlogError(f"--buttons must be 1 or 2, not {self.buttons}")
         if self.users < 0:
             raise EventlogError(f"--users must be >= 0, not {self.users}")
+        unknown = sorted(set(self.objects) - set(ALL_OBJECTS))
+        if not self.objects or unknown or len(set(self.objects)) < len(self.objects):
+            raise EventlogError(f"--objects must be distinct letters of {ALL_OBJECTS} (the paper's objects), "
+                                f"not {self.objects!r}")
         for name, value in (("--trials", self.trials), ("--users", self.users)):
             if value > MAX_SIMULATED:
                 raise EventlogError(f"{name} must be at most {MAX_SIMULATED} (a resource limit: each is simulated "
@@ -97,7 +108,7 @@ class ScenarioArgs:
     def metadata(self) -> dict[str, object]:
         """The arguments of this scenario and its start (UTC ns and ISO 8601), for the ``session`` metadata."""
         return {**{k: v for k, v in asdict(self).items()
-                   if k in FIELDS[self.scenario] and (k != "full_rate" or v)},  # sessions before it had none
+                   if k in FIELDS[self.scenario] and v != _ADDED_LATER.get(k)},  # sessions before them had none
                 "start_ns": self.start_ns, "start_time": iso_utc(self.start_ns)}
 
 
@@ -152,7 +163,7 @@ def scenario_events(args: ScenarioArgs, robot: RobotSync | None = None) -> Itera
                         args.start_ns)
     from producers.laser_session import laser_session
 
-    return at_start(laser_session(args.seed, users=args.users, robot=sync), args.start_ns)
+    return at_start(laser_session(args.seed, args.objects, users=args.users, robot=sync), args.start_ns)
 
 
 @dataclass(frozen=True)
