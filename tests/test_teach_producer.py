@@ -18,7 +18,7 @@ MODEL = Path(__file__).resolve().parent.parent / "recordings" / "models" / "lape
 @pytest.fixture(scope="module")
 def evaluation() -> tuple[Events, Events, TeachEvaluation]:
     model = MODEL.read_bytes()
-    events = list(teach_session(seed=5, trials=30, buttons=2, propose=Proposer(model)))
+    events = list(teach_session(seed=5, trials=30, buttons=2, propose=Proposer(model), frames_per_trial=1))
     derived = run(chain(model), events)
     (result,) = of(derived, TEACH_EVALUATION)
     assert isinstance(result, TeachEvaluation)
