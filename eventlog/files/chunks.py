@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import io
 import struct
-import zlib
 from typing import IO
 
 import lz4.frame
@@ -23,6 +22,8 @@ import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Schema
+
+from eventlog.files.crc import crc32
 
 _RECORD = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<HIQQ")
@@ -103,7 +104,7 @@ def chunk_records(f: IO[bytes], offset: int, length: int, validate_crc: bool = T
 
 def check_crc(data: bytes, crc: int, where: str) -> None:
     """Refuse a chunk whose uncompressed records do not match its CRC (0: none to check)."""
-    if crc and zlib.crc32(data) != crc:
+    if crc and crc32(data) != crc:
         raise ChunkError(f"{where} fails its CRC check")
 
 

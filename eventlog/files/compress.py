@@ -9,7 +9,6 @@ finished ones at the head only, so a file written from it has the order of a sin
 from __future__ import annotations
 
 import os
-import zlib
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -17,6 +16,8 @@ from typing import Generic, TypeVar
 
 import lz4.frame
 import zstandard
+
+from eventlog.files.crc import crc32
 
 T = TypeVar("T")
 COMPRESSORS: dict[str, Callable[[bytes | bytearray], bytes]] = {
@@ -32,7 +33,7 @@ writer's memory bound, and enough to keep two cores compressing."""
 
 def compress_and_check(compress: Callable[[bytes | bytearray], bytes], data: bytes | bytearray) -> tuple[bytes, int]:
     """``data`` compressed and its CRC-32 (both release the GIL: the work a pool thread does)."""
-    return compress(data), zlib.crc32(data)
+    return compress(data), crc32(data)
 
 
 def default_threads() -> int:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import io
 import re
 import struct
-import zlib
 from dataclasses import dataclass, field
 from typing import IO, NamedTuple
 
@@ -23,6 +22,7 @@ from mcap.records import Attachment, Channel, Metadata, Schema
 from mcap.writer import MCAP0_MAGIC
 
 from eventlog.files.chunks import ChunkError, chunk_records, split_records
+from eventlog.files.crc import crc32
 
 MAGIC = MCAP0_MAGIC
 _RECORD = struct.Struct("<BQ")
@@ -304,5 +304,5 @@ def crc_of(f: IO[bytes], start: int, end: int) -> int | None:
         block = f.read(min(left, 1 << 20))
         if not block:
             return None
-        running, left = zlib.crc32(block, running), left - len(block)
+        running, left = crc32(block, running), left - len(block)
     return running

@@ -12,7 +12,6 @@ chunks reach the file in the order they were closed, whole, so a cut file still 
 from __future__ import annotations
 
 import struct
-import zlib
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ from mcap.records import (
 from mcap.writer import MCAP0_MAGIC
 
 from eventlog.files.compress import COMPRESSORS, CompressionPool, compress_and_check
+from eventlog.files.crc import crc32
 from eventlog.files.size import CHUNK_OVERHEAD, compressed_bound
 
 _MESSAGE = struct.Struct("<BQHIQQ")
@@ -103,7 +103,7 @@ class McapWriter:
 
     def _write(self, data: bytes | bytearray) -> None:
         self._stream.write(data)
-        self._data_crc = zlib.crc32(data, self._data_crc)
+        self._data_crc = crc32(data, self._data_crc)
         self.position += len(data)
 
     def _write_record(self, record: Header | Metadata | Attachment | DataEnd | Footer) -> int:
@@ -322,7 +322,7 @@ class McapWriter:
         for offset in offsets:
             offset.write(builder)
         summary = builder.end()
-        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, offset_start), zlib.crc32(summary))
+        crc = crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, offset_start), crc32(summary))
         self._write(summary)
         self._write_record(Footer(summary_start=summary_start, summary_offset_start=offset_start, summary_crc=crc))
         self._write(MCAP0_MAGIC)
