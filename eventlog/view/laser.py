@@ -117,7 +117,7 @@ def laser_grasp(scene: Scene, message: LogMessage, event: LaserGrasp) -> None:
         keep = inlier_mask(points, region, normal)
         scene.log(f"{DRAG}/inliers", rr.Points3D(points[keep], colors=INLIER_COLOR, radii=0.003))
         scene.log(f"{DRAG}/outliers", rr.Points3D(points[~keep], colors=OUTLIER_COLOR, radii=0.004))
-    scene.log(GRASP, rr.Clear(recursive=True))
+    scene.clear(GRASP)
     if len(region) >= 2:
         scene.log(f"{GRASP}/region", rr.LineStrips3D([np.vstack([region, region[:1]])], colors=REGION_COLOR,
                                                      radii=0.002, labels=[f"{event.region_area_m2 * 1e4:.1f} cm²"]))

@@ -93,6 +93,13 @@ class Scene:
         else:
             self.logged[entity] += 1
 
+    def clear(self, root: str) -> None:
+        """Clear ``root`` and every entity logged under it so far, each with its own flat clear (rerun deprecates
+        recursive ones)."""
+        below = root.rstrip("/") + "/"
+        for entity in [root, *(e for e in self.logged if e.startswith(below))]:
+            self.log(entity, rr.Clear(recursive=False))
+
     def scalars(self, entity: str, values: list[float]) -> None:
         """A time-series row at the current time, sent in a batch at the end. The first row of a new trial
         follows a clear (1 ns before it), so no line joins one trial's end to the next one's start."""

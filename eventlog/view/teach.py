@@ -130,7 +130,7 @@ def grasp_point(scene: Scene, message: LogMessage, event: GraspPoint) -> None:
     """A baseline, VAR or user grasp; a grasp not found clears its markers and says why."""
     if not event.found:
         for root in (GRASPS_2D, GRASPS_3D):
-            scene.log(entity_path(root, event.source), rr.Clear(recursive=True))
+            scene.clear(entity_path(root, event.source))
         scene.log(entity_path(LOG, "grasps", event.source),
                   rr.TextLog(f"trial {event.trial}: no {event.source} grasp: {event.reason}",
                              level=rr.TextLogLevel.WARN))
