@@ -78,5 +78,22 @@ def test_the_spread_over_seeds_pools_objects_with_wilson_intervals(evaluations) 
     assert g["users"]["low"] < 4 / 6 < g["users"]["high"]
     assert (g["paper_users"]["k"], g["paper_users"]["n"]) == (8, 8) and controller["paper_users"] is None
     assert (summary["subjects"]["k"], summary["subjects"]["n"]) == (6, 12)
-    assert (summary["paper_subjects"]["k"], summary["paper_subjects"]["n"]) == (37, 48)
+    # the paper's figures over the objects run (G and L): its developer grasped G, not L; its subjects dragged G only
+    assert (summary["paper_developer"]["k"], summary["paper_developer"]["n"]) == (1, 2)
+    assert (summary["paper_subjects"]["k"], summary["paper_subjects"]["n"]) == (8, 8)
     assert laser_spread.rate_text(g["users"]).startswith("4/6 67% [")
+
+
+def test_the_papers_figures_are_taken_over_the_objects_run() -> None:
+    def k_n(figure: dict | None) -> tuple[int, int] | None:
+        return None if figure is None else (figure["k"], figure["n"])
+
+    everything, six = "ABCDEFGHIJKL", "CAFGKJ"
+    assert k_n(laser_spread.paper_developer(everything)) == (11, 12)
+    assert k_n(laser_spread.paper_developer("L")) == (0, 1)
+    for objects in (everything, six):  # all six of the subjects' objects: the reported 78.1% of 48
+        assert k_n(laser_spread.paper_subjects(objects)) == (37, 48)
+        assert laser_spread.paper_objects_label(objects) == "on the paper's six objects"
+    assert k_n(laser_spread.paper_subjects("BCA")) == (12, 16)  # C 7/8 and A 5/8 (Sec. 4.3.2)
+    assert laser_spread.paper_objects_label("BCA") == "on the paper's objects here (2 of 6)"
+    assert laser_spread.paper_subjects("BDL") is None

@@ -42,8 +42,9 @@ def experiment_laser(
     seed: Annotated[int, typer.Option(help="Scenario seed (the first one with --seeds).")] = 0,
     seeds: Annotated[int, typer.Option(help="Run the seeds seed .. seed + N - 1 and report the spread over them.")] = 1,
     users: Annotated[int, typer.Option(help="Simulated users after the ideal one (the paper has 8).")] = 8,
-    objects: Annotated[str, typer.Option(help="The objects to drag, as letters of A-L (the paper's twelve).")
-                       ] = "ABCDEFGHIJKL",
+    objects: Annotated[str, typer.Option(help="The objects to drag, as letters of A-L (the paper's twelve); each "
+                                              "is placed by its place in this list, so a subset is a session of "
+                                              "its own, not a slice of the full one.")] = "ABCDEFGHIJKL",
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Write over the files of an earlier run.")] = False,
 ) -> None:

@@ -59,8 +59,8 @@ def record(
     seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
     buttons: Annotated[int | None, typer.Option(help="Teach: shirt buttons closed, 1 or 2 (default 2).")] = None,
     users: Annotated[int | None, typer.Option(help="Laser: simulated users after the ideal one (default 0).")] = None,
-    objects: Annotated[str | None, typer.Option(help="Laser: the objects to drag, as letters of A-L "
-                                                "(default all twelve).")] = None,
+    objects: Annotated[str | None, typer.Option(help="Laser: the objects to drag, as letters of A-L (default all "
+                                                "twelve); each is placed by its place in this list.")] = None,
     full_rate: Annotated[bool, typer.Option("--full-rate", help="Teach: the Kinect at 30 Hz for the whole trial, "
                                             "as a real session records it.")] = False,
     realtime: Annotated[bool, typer.Option("--realtime", help="Scenario at sensor rates, not flat out.")] = False,

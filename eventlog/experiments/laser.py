@@ -1,10 +1,11 @@
 """``eventlog experiment laser``: the laser one-drag experiment, per-object grasp success beside the paper.
 
-Records a laser session over zenoh (every object dragged by the ideal user, trial and error over the strategies
-the paper's developer tried, then once by each of ``users`` simulated users), replays it through the consumers,
-and prints per object the developer's result (Shintani et al. 2021, Sec. 4.2: 11 of 12, L failed) and the
-simulated users' success rate beside the test subjects' (Sec. 4.3.2: 78.1% over C, A, F, G, K, J), with the kinds
-of failure. The same numbers go to ``laser-experiment.json`` and the table to ``laser-experiment.png``.
+Records a laser session over zenoh (every object, or those ``objects`` names, dragged by the ideal user, trial and
+error over the strategies the paper's developer tried, then once by each of ``users`` simulated users), replays it
+through the consumers, and prints per object the developer's result (Shintani et al. 2021, Sec. 4.2: 11 of 12, L
+failed) and the simulated users' success rate beside the test subjects' (Sec. 4.3.2: 78.1% over C, A, F, G, K, J),
+with the kinds of failure, the paper's figures taken over the objects run. The same numbers go to
+``laser-experiment.json`` and the table to ``laser-experiment.png``.
 ``run_seeds`` runs it for several scenario seeds and prints the per-object rates pooled over them with their
 intervals (``eventlog.experiments.laser_spread``).
 """
@@ -70,7 +71,7 @@ def run_seeds(seed: int, seeds: int, users: int, directory: Path, objects: str =
     runs = [{k: msgspec.convert(v, LaserEvaluation) for k, v in r["evaluations"].items()} for r in reports]
     summary = laser_spread.spread(runs)
     laser_spread.print_spread(summary, [s for s, _ in pairs])
-    report = {"seeds": [s for s, _ in pairs], "users": users, "spread": summary,
+    report = {"seeds": [s for s, _ in pairs], "users": users, "objects": objects, "spread": summary,
               "runs": [r["recording"] for r in reports]}
     (directory / "laser-seeds.json").write_text(json.dumps(report, indent=2))
     return report
@@ -123,14 +124,16 @@ def print_table(evaluations: dict[str, LaserEvaluation], rows: list[tuple[str, .
         table.add_row(*row)
     out.print(table)
     dev = evaluations["developer"]
-    out.print(f"developer (ideal user): {dev.successes} of {dev.trials} grasped ({dev.rate:.1%}); "
-              f"paper: 11 of 12 ({dev.paper_rate:.1%} over these objects)")
+    objects = [o.object_id for o in dev.objects]
+    paper_dev, paper_users = laser_spread.paper_developer(objects), laser_spread.paper_subjects(objects)
+    out.print(f"developer (ideal user): {dev.successes} of {dev.trials} grasped ({dev.rate:.1%}); paper: "
+              + ("-" if paper_dev is None else f"{paper_dev['k']} of {paper_dev['n']} ({paper_dev['rate']:.1%})"))
     subjects = evaluations.get("subjects")
     if subjects is not None:
         on_paper = paper_objects_rate(subjects)
         out.print(f"simulated users: {subjects.successes} of {subjects.trials} grasped ({subjects.rate:.1%}); "
-                  + ("" if on_paper is None else f"on the paper's six objects {on_paper:.1%}; ")
-                  + f"paper's subjects: {PAPER_SUBJECTS_RATE:.1%}")
+                  + ("" if on_paper is None else f"{laser_spread.paper_objects_label(objects)} {on_paper:.1%}; ")
+                  + "paper's subjects: " + ("-" if paper_users is None else f"{paper_users['rate']:.1%}"))
 
 
 def plot_table(rows: list[tuple[str, ...]], path: Path, seed: int, users: int) -> None:

@@ -30,6 +30,29 @@ def rate(k: int, n: int) -> dict[str, Any] | None:
                                           "high": interval.high}
 
 
+def paper_developer(objects: Sequence[str]) -> dict[str, Any] | None:
+    """The paper's developer over those of ``objects`` it reports (Sec. 4.2: every one but L), as ``rate``."""
+    chosen = [o for o in objects if o in PAPER_DEVELOPER]
+    return rate(sum(round(PAPER_DEVELOPER[o]) for o in chosen), len(chosen))
+
+
+def paper_subjects(objects: Sequence[str]) -> dict[str, Any] | None:
+    """The paper's subjects over those of ``objects`` they dragged, as ``rate``: the reported 78.1% of 48 for all
+    six (Sec. 4.3.2), else their per-object eighths summed; None when they dragged none of them."""
+    chosen = [o for o in objects if o in PAPER_SUBJECTS]
+    if set(chosen) == set(PAPER_SUBJECTS):
+        return rate(round(PAPER_SUBJECTS_RATE * PAPER_SUBJECT_COUNT * len(chosen)), PAPER_SUBJECT_COUNT * len(chosen))
+    return rate(sum(round(PAPER_SUBJECTS[o] * PAPER_SUBJECT_COUNT) for o in chosen),
+                PAPER_SUBJECT_COUNT * len(chosen))
+
+
+def paper_objects_label(objects: Sequence[str]) -> str:
+    """How a summary names the paper's subjects' objects among ``objects``."""
+    count = sum(o in PAPER_SUBJECTS for o in objects)
+    return "on the paper's six objects" if count == len(PAPER_SUBJECTS) else \
+        f"on the paper's objects here ({count} of {len(PAPER_SUBJECTS)})"
+
+
 def _pooled(evaluations: Sequence[LaserEvaluation]) -> dict[str, dict[str, Any]]:
     """Per object: successes, trials and failure kinds summed over the runs."""
     pooled: dict[str, dict[str, Any]] = {}
@@ -63,8 +86,9 @@ def spread(runs: Sequence[dict[str, LaserEvaluation]]) -> dict[str, Any]:
         result[population] = rate(sum(e["k"] for e in pooled.values()), sum(e["n"] for e in pooled.values()))
     on_paper = [e for o, e in populations["subjects"].items() if o in PAPER_SUBJECTS]
     result["subjects_on_paper_objects"] = rate(sum(e["k"] for e in on_paper), sum(e["n"] for e in on_paper))
-    result["paper_subjects"] = rate(round(PAPER_SUBJECTS_RATE * PAPER_SUBJECT_COUNT * len(PAPER_SUBJECTS)),
-                                    PAPER_SUBJECT_COUNT * len(PAPER_SUBJECTS))
+    objects = list(populations["developer"])
+    result["paper_developer"] = paper_developer(objects)
+    result["paper_subjects"] = paper_subjects(objects)
     return result
 
 
@@ -90,6 +114,6 @@ def print_spread(summary: dict[str, Any], seeds: Sequence[int]) -> None:
                       "-" if paper_dev is None else ("grasped" if paper_dev == 1.0 else "failed"),
                       rate_text(o["users"]), rate_text(o["paper_users"]), "; ".join(failures))
     out.print(table)
-    out.print(f"developer: {rate_text(summary['developer'])} (paper 11/12); simulated users: "
-              f"{rate_text(summary['subjects'])}, on the paper's six objects "
+    out.print(f"developer: {rate_text(summary['developer'])} (paper {rate_text(summary['paper_developer'])}); "
+              f"simulated users: {rate_text(summary['subjects'])}, {paper_objects_label(list(summary['objects']))} "
               f"{rate_text(summary['subjects_on_paper_objects'])} (paper {rate_text(summary['paper_subjects'])})")

@@ -94,8 +94,8 @@ class Scene:
             self.logged[entity] += 1
 
     def clear(self, root: str) -> None:
-        """Clear ``root`` and every entity logged under it so far, each with its own flat clear (rerun deprecates
-        recursive ones)."""
+        """Clear ``root`` and every entity logged under it so far through ``log`` (time-series columns are not
+        cleared here), each with its own flat clear (rerun deprecates recursive ones)."""
         below = root.rstrip("/") + "/"
         for entity in [root, *(e for e in self.logged if e.startswith(below))]:
             self.log(entity, rr.Clear(recursive=False))
