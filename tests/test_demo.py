@@ -16,6 +16,10 @@ def test_demo_writes_recordings_results_reports_and_rerun_files(tmp_path: Path) 
                           timeout=280)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Traceback" not in done.stderr
+    # the teach tables, then the laser ones (run beside it in a process of its own), then where it all went
+    order = [done.stdout.find(line) for line in ("Baseline vs VAR on the test split", "developer (ideal user): ",
+                                                 "eventlog demo: written in")]
+    assert -1 not in order and order == sorted(order), order
     for name in ("teach", "laser"):
         folder = out / name
         for suffix in (".mcap", ".results.mcap", ".rrd"):
