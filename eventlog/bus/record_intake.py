@@ -60,8 +60,10 @@ class Intake:
         topic = None if is_control(key) else key_to_topic(key)
         if topic is not None and self._wanted is not None and not self._wanted(topic):
             topic = None
-        if topic is not None and index and any(k.intersects(zenoh.KeyExpr(key)) for k in self._keyexprs[:index]):
-            topic = None
+        if topic is not None and index:
+            received = zenoh.KeyExpr(key)
+            if any(k.intersects(received) for k in self._keyexprs[:index]):
+                topic = None
         if len(topics) < self._remember:
             topics[key] = topic
         return topic

@@ -180,11 +180,15 @@ class Recorder:
 
     def _next_file(self) -> None:
         """Finish the current file whole (its own figures in its ``recording`` metadata) and start the next."""
+        self._close_file()
+        self._open_file()
+
+    def _close_file(self) -> None:
+        """Finish the current file (not the last) and move its figures to the closed files'."""
         self._finish_file(final=False)
         with self._lock:
             merge_stats(self._closed_stats, self.stats)
             self.stats, self._flushed = {}, {}
-        self._open_file()
 
     def totals(self) -> dict[str, TopicStats]:
         """Per-topic figures over every file of the recording."""
@@ -237,10 +241,7 @@ class Recorder:
             self._messages.write_runs(list(self._ring))
             self._ring.clear()
             self._ring_bytes = 0
-            self._finish_file(final=False)
-            with self._lock:
-                merge_stats(self._closed_stats, self.stats)
-                self.stats, self._flushed = {}, {}
+            self._close_file()
             self._messages.writer = None
             result = {"file": str(self.files[-1]), "messages": count}
         with self._snapshot_done:
