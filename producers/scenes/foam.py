@@ -135,9 +135,9 @@ class FoamContact:
         if any(p.kind != "box" for p in parts):
             raise ValueError("the foam contact model takes a soft body made of boxes")
         self.client, self.foam, self.softness, self.friction = client, foam, softness, friction
-        self.parts = [_Box(np.asarray(p.pos, dtype=float), _rotation(pb.getQuaternionFromEuler(p.rpy)),
-                           np.asarray(p.dims, dtype=float)) for p in parts]
-        self.outline = _Boxes.of(self.parts)
+        self.outline = _Boxes.of([_Box(np.asarray(p.pos, dtype=float), _rotation(pb.getQuaternionFromEuler(p.rpy)),
+                                       np.asarray(p.dims, dtype=float)) for p in parts])
+        """The soft body's boxes in its frame."""
         dynamics = pb.getDynamicsInfo(foam, -1, physicsClientId=client)
         self.mass, self.inertia = dynamics[0], np.asarray(dynamics[2])
         engine = pb.getPhysicsEngineParameters(physicsClientId=client)
@@ -158,14 +158,15 @@ class FoamContact:
         """Whether a finger of ``body`` is in the foam's outline now (no forces, no state changed)."""
         position, orientation = pb.getBasePositionAndOrientation(self.foam, physicsClientId=self.client)
         foam_at, foam_rot = np.asarray(position), _rotation(orientation)
-        for finger in self.fingers:
-            if finger.body == body:
-                box = self._in_foam(finger, foam_at, foam_rot)[0]
-                if self._near(box) and any(_overlap(box.rotation.T @ (part.centre - box.centre),
-                                                    box.rotation.T @ part.rotation, box.half, part.half)
-                                           for part in self.parts):
-                    return True
-        return False
+        return any(finger.body == body and self._in_outline(self._in_foam(finger, foam_at, foam_rot)[0])
+                   for finger in self.fingers)
+
+    def _in_outline(self, box: _Box) -> bool:
+        """Whether ``box`` (in the foam's frame) overlaps one of the foam's boxes (the separating-axis test)."""
+        o = self.outline
+        return self._near(box) and any(_overlap(box.rotation.T @ (centre - box.centre), box.rotation.T @ rotation,
+                                                box.half, half)
+                                       for centre, rotation, half in zip(o.centres, o.rotations, o.halves))
 
     def _in_foam(self, finger: _Finger, foam_at: np.ndarray, foam_rot: np.ndarray) -> tuple[_Box, tuple]:
         """The finger's box in the foam's frame and its link state (velocities computed)."""
