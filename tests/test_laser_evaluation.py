@@ -97,3 +97,6 @@ def test_the_papers_figures_are_taken_over_the_objects_run() -> None:
     assert k_n(laser_spread.paper_subjects("BCA")) == (12, 16)  # C 7/8 and A 5/8 (Sec. 4.3.2)
     assert laser_spread.paper_objects_label("BCA") == "on the paper's objects here (2 of 6)"
     assert laser_spread.paper_subjects("BDL") is None
+    # the rate printed beside a run: the reported 78.1% for all six, else the eighths' rate
+    assert laser_spread.paper_subjects_rate(everything) == laser_spread.PAPER_SUBJECTS_RATE == 0.781
+    assert laser_spread.paper_subjects_rate("BCA") == 0.75 and laser_spread.paper_subjects_rate("BDL") is None

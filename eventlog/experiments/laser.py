@@ -77,12 +77,6 @@ def run_seeds(seed: int, seeds: int, users: int, directory: Path, objects: str =
     return report
 
 
-def paper_subjects_rate(paper_users: dict[str, Any], objects: list[str]) -> float:
-    """The paper's subjects' rate over ``objects``: the 78.1% it reports when they include all six of theirs (its
-    k of 48 rounds to 77.1%), else the rate of their per-object eighths."""
-    return PAPER_SUBJECTS_RATE if set(PAPER_SUBJECTS) <= set(objects) else paper_users["rate"]
-
-
 def paper_objects_rate(evaluation: LaserEvaluation) -> float | None:
     """The success rate over the objects the paper's test subjects dragged (C, A, F, G, K, J)."""
     chosen = [o for o in evaluation.objects if o.object_id in PAPER_SUBJECTS]
@@ -131,7 +125,7 @@ def print_table(evaluations: dict[str, LaserEvaluation], rows: list[tuple[str, .
     out.print(table)
     dev = evaluations["developer"]
     objects = [o.object_id for o in dev.objects]
-    paper_dev, paper_users = laser_spread.paper_developer(objects), laser_spread.paper_subjects(objects)
+    paper_dev, paper_users = laser_spread.paper_developer(objects), laser_spread.paper_subjects_rate(objects)
     out.print(f"developer (ideal user): {dev.successes} of {dev.trials} grasped ({dev.rate:.1%}); paper: "
               + ("-" if paper_dev is None else f"{paper_dev['k']} of {paper_dev['n']} ({paper_dev['rate']:.1%})"))
     subjects = evaluations.get("subjects")
@@ -139,8 +133,7 @@ def print_table(evaluations: dict[str, LaserEvaluation], rows: list[tuple[str, .
         on_paper = paper_objects_rate(subjects)
         out.print(f"simulated users: {subjects.successes} of {subjects.trials} grasped ({subjects.rate:.1%}); "
                   + ("" if on_paper is None else f"{laser_spread.paper_objects_label(objects)} {on_paper:.1%}; ")
-                  + "paper's subjects: " + ("-" if paper_users is None else
-                                            f"{paper_subjects_rate(paper_users, objects):.1%}"))
+                  + "paper's subjects: " + ("-" if paper_users is None else f"{paper_users:.1%}"))
 
 
 def plot_table(rows: list[tuple[str, ...]], path: Path, seed: int, users: int) -> None:

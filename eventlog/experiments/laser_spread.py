@@ -46,6 +46,15 @@ def paper_subjects(objects: Sequence[str]) -> dict[str, Any] | None:
                 PAPER_SUBJECT_COUNT * len(chosen))
 
 
+def paper_subjects_rate(objects: Sequence[str]) -> float | None:
+    """The paper's subjects' rate over those of ``objects`` they dragged: the 78.1% it reports for all six (its
+    k of 48, ``paper_subjects``, rounds to 77.1%), else their per-object eighths'; None when none is here."""
+    figure = paper_subjects(objects)
+    if figure is None:
+        return None
+    return PAPER_SUBJECTS_RATE if set(PAPER_SUBJECTS) <= set(objects) else figure["rate"]
+
+
 def paper_objects_label(objects: Sequence[str]) -> str:
     """How a summary names the paper's subjects' objects among ``objects``."""
     count = sum(o in PAPER_SUBJECTS for o in objects)
