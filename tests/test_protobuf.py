@@ -18,7 +18,7 @@ from eventlog.bus.player import play
 from eventlog.bus.recorder import Recorder
 from eventlog.bus.session import EventPublisher
 from eventlog.errors import EventlogError
-from eventlog.files.codec import encode, encode_json
+from eventlog.files.codec import decode, decode_header, encode, encode_json
 from eventlog.files.protobuf import SCHEMAS as PROTOBUF_SCHEMAS
 from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
@@ -208,3 +208,22 @@ def test_the_replay_bench_json_copy_holds_the_same_events_all_in_json(session, t
         assert {s.encoding for s in copy.contents.schemas.values()} == {"jsonschema"}
         assert [m.name for m in copy.contents.metadata] == [m.name for m in original.contents.metadata]
         assert _by_topic(list(copy.events())) == _by_topic(events)
+
+
+def test_the_recorders_header_check_parses_as_decode_does_without_the_other_fields(session) -> None:
+    events, _ = session
+    for _, event in events[:40]:
+        data, schema = encode(event), type(event).__schema__
+        encoding = "protobuf" if schema in PROTOBUF_SCHEMAS else "json"
+        assert decode_header(schema, data, encoding, event.header.seq) == \
+            decode(schema, data, encoding, event.header.seq).header == event.header  # type: ignore[union-attr]
+    image = encode(RawImage(header=Header(0, 1_000, "kinect"), width=1, height=1, encoding="mono8", step=1,
+                            data=b"x"))
+    nanos_past_a_second = b"\x0a\x06\x10\x80\x94\xeb\xdc\x03"  # timestamp {nanos: 1e9}
+    for broken in (image[:-1], b"\xff" + image, nanos_past_a_second):
+        with pytest.raises(ValueError) as by_decode:
+            decode(RawImage.__schema__, broken, "protobuf", 0)
+        with pytest.raises(ValueError, match=str(by_decode.value)[:20]):
+            decode_header(RawImage.__schema__, broken, "protobuf", 0)
+    with pytest.raises(ValueError, match="unknown schema"):
+        decode_header("no.such.Schema", b"{}", "json")

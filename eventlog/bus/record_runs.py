@@ -6,7 +6,7 @@ them. A run is messages in a row on one topic in one schema and encoding; when a
 from __future__ import annotations
 
 from eventlog.bus.record_queue import Queued, TopicStats
-from eventlog.files.codec import PROTOBUF, decode, json_decoder
+from eventlog.files.codec import PROTOBUF, decode_header, json_decoder
 from eventlog.files.protobuf import seq_of
 
 MAX_STAMP_NS = 2**63 - 1
@@ -34,8 +34,7 @@ def run_headers(run: list[Queued], payloads: list[bytes]) -> tuple[list[int], li
     schema, encoding = first.schema, first.encoding
     try:
         if encoding == PROTOBUF:
-            headers = [decode(schema, s.payload, encoding, seq_of(s.attachment)).header  # type: ignore[union-attr]
-                       for s in run]
+            headers = [decode_header(schema, s.payload, encoding, seq_of(s.attachment)) for s in run]
         else:
             decoder = json_decoder(schema)
             assert decoder is not None  # a registered schema

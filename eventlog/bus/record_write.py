@@ -17,10 +17,10 @@ from eventlog.bus.keys import topic_to_key
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.bus.record_runs import MAX_STAMP_NS, count_run, count_seqs, count_written, run_end, run_headers
 from eventlog.bus.session import SCHEMA_ROOT
-from eventlog.files.codec import JSON, PROTOBUF, decodable, decode, encode, event_type
+from eventlog.files.codec import JSON, PROTOBUF, decodable, decode_header, encode, event_type
 from eventlog.files.protobuf import seq_of
 from eventlog.files.writer import LogWriter
-from schemas import Event, Header, InvalidMessage, topics
+from schemas import Header, InvalidMessage, topics
 
 SCHEMA_QUERY_S = 0.5
 """How long the writer waits for a player to serve a foreign schema."""
@@ -132,9 +132,7 @@ class MessageWriter:
             return
         try:
             seq = seq_of(sample.attachment) if sample.encoding == PROTOBUF else 0
-            event = decode(sample.schema, sample.payload, sample.encoding, seq)
-            assert isinstance(event, Event)  # a registered schema (checked above) decodes to its Struct
-            header = event.header
+            header = decode_header(sample.schema, sample.payload, sample.encoding, seq)
         except ValueError as e:  # msgspec.DecodeError is one
             self._write_invalid(sample, stats, str(e))
             return

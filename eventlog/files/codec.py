@@ -13,7 +13,7 @@ import msgspec
 
 from eventlog import plugins
 from eventlog.files import protobuf
-from schemas import Event, lookup
+from schemas import Event, Header, lookup
 
 JSON = "json"
 PROTOBUF = protobuf.ENCODING
@@ -72,3 +72,15 @@ def decode(schema: str, data: bytes, encoding: str = JSON, seq: int = 0) -> Even
         return _untyped.decode(data) if decoder is None else decoder.decode(data)
     except RecursionError:
         raise msgspec.DecodeError("JSON nested too deeply to decode") from None
+
+
+def decode_header(schema: str, data: bytes, encoding: str = JSON, seq: int = 0) -> Header:
+    """The header of a message of a registered schema, the message checked as ``decode`` checks it (JSON decoded
+    whole as its Struct; protobuf parsed whole, its other fields left unread). Raises ``ValueError`` as ``decode``
+    does, also for a schema that is not registered."""
+    if encoding == PROTOBUF and schema in protobuf.SCHEMAS:
+        return protobuf.decode_header(schema, data, seq)
+    event = decode(schema, data, encoding, seq)
+    if not isinstance(event, Event):
+        raise ValueError(f"unknown schema {schema!r}")
+    return event.header

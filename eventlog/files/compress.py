@@ -9,6 +9,7 @@ finished ones at the head only, so a file written from it has the order of a sin
 from __future__ import annotations
 
 import os
+import threading
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -20,10 +21,22 @@ import zstandard
 from eventlog.files.crc import crc32
 
 T = TypeVar("T")
+_contexts = threading.local()
+
+
+def zstd_compress(data: bytes | bytearray) -> bytes:
+    """``zstandard.compress(data)`` (level 3: mcap.Writer's bytes) with this thread's compression context, kept
+    between chunks: a new one a chunk allocates and faults in its tables again (a sixth more time on depth frames)."""
+    context = getattr(_contexts, "zstd", None)
+    if context is None:
+        context = _contexts.zstd = zstandard.ZstdCompressor()
+    return context.compress(data)
+
+
 COMPRESSORS: dict[str, Callable[[bytes | bytearray], bytes]] = {
-    "zstd": zstandard.compress, "lz4": lz4.frame.compress, "": bytes}
-"""Each takes any buffer (the chunk's ``bytearray``, not copied) and returns bytes."""
-"""Chunk compression by its name in the MCAP chunk record (mcap.Writer's calls, so the bytes are the same)."""
+    "zstd": zstd_compress, "lz4": lz4.frame.compress, "": bytes}
+"""Chunk compression by its name in the MCAP chunk record (mcap.Writer's calls, so the bytes are the same); each
+takes any buffer (the chunk's ``bytearray``, not copied) and returns bytes."""
 Taken = tuple[bytes | bytearray, bytes, int, T]
 """A chunk given back: its data, compressed data, CRC-32 of the data, and the caller's tag."""
 MAX_PENDING = 2

@@ -125,7 +125,18 @@ def decode(schema: str, data: bytes, seq: int) -> Event:
 
     Raises ``ValueError`` when the bytes do not parse as the schema or the timestamp is malformed.
     """
-    conversion = _CONVERSIONS[schema]
+    message, header = _parse(schema, data, seq)
+    return _CONVERSIONS[schema].from_message(message, header)
+
+
+def decode_header(schema: str, data: bytes, seq: int) -> Header:
+    """The header of protobuf ``data``, the whole message parsed (so checked as ``decode`` checks it) but no other
+    field read: an image's data is not copied out. Raises ``ValueError`` as ``decode`` does."""
+    return _parse(schema, data, seq)[1]
+
+
+def _parse(schema: str, data: bytes, seq: int) -> tuple[Message, Header]:
+    """The parsed message of ``data`` (its fields still protobuf's) and its header."""
     try:
         message = _message_class(schema).FromString(data)
     except DecodeError as e:
@@ -134,8 +145,7 @@ def decode(schema: str, data: bytes, seq: int) -> Event:
     if stamp.seconds < 0 or not 0 <= stamp.nanos < NS:
         raise ValueError(f"timestamp out of range ({stamp.seconds} s, {stamp.nanos} ns)")
     frame = message.parent_frame_id if schema == FrameTransform.__schema__ else message.frame_id
-    return conversion.from_message(message, Header(seq=seq, stamp_ns=stamp.seconds * NS + stamp.nanos,
-                                                   frame_id=frame))
+    return message, Header(seq=seq, stamp_ns=stamp.seconds * NS + stamp.nanos, frame_id=frame)
 
 
 def seq_attachment(seq: int) -> bytes:
