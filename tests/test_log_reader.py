@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import threading
 from pathlib import Path
 
 import pytest
@@ -197,3 +198,30 @@ def test_any_cut_or_corruption_reads_a_clean_prefix_or_fails_in_one_line(tmp_pat
             for m in read:
                 by_topic.setdefault(m.topic, []).append(m.sequence)
             assert all(seqs == list(range(len(seqs))) for seqs in by_topic.values())
+
+
+def test_threads_reading_at_once_each_get_the_whole_log(tmp_path: Path) -> None:
+    """zstd's contexts serve one call at a time: readers in several threads must not share one."""
+    events = stream(4000, 1_000_000)
+    with LogWriter(tmp_path / "log.mcap", chunk_bytes=8 * 1024) as writer:
+        for topic, event in events:
+            writer.write(topic, event)
+    with LogReader(tmp_path / "log.mcap") as reader:
+        expected = list(reader.events())
+    assert len(expected) == len(events)
+    results: list[object] = []
+
+    def read() -> None:
+        try:
+            for _ in range(3):
+                with LogReader(tmp_path / "log.mcap") as reader:
+                    results.append(list(reader.events()) == expected)
+        except EventlogError as e:
+            results.append(str(e))
+
+    threads = [threading.Thread(target=read) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert results == [True] * 12

@@ -23,6 +23,7 @@ from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Schema
 
+from eventlog.files.compress import per_thread
 from eventlog.files.crc import crc32
 
 _RECORD = struct.Struct("<BQ")
@@ -31,7 +32,7 @@ _CHUNK_HEAD = struct.Struct("<QQQI")
 _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = (int(o) for o in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE,
                                                                    Opcode.CHUNK))
 """mcap's opcodes as plain ints for the per-record loop."""
-_zstd = zstandard.ZstdDecompressor()
+_zstd = per_thread(zstandard.ZstdDecompressor)
 DEFAULT_CHUNK_LIMIT_MB = 512
 _limit = {"bytes": DEFAULT_CHUNK_LIMIT_MB << 20}
 
@@ -63,7 +64,7 @@ def decompress(compression: str, data: bytes, size: int, where: str) -> bytes:
                          "(eventlog --max-chunk-mb raises it)")
     try:
         if compression == "zstd":
-            with _zstd.stream_reader(data, read_across_frames=True) as stream:
+            with _zstd().stream_reader(data, read_across_frames=True) as stream:
                 out = stream.read(size + 1)
         elif compression == "lz4":
             out = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size + 1)

@@ -21,16 +21,29 @@ import zstandard
 from eventlog.files.crc import crc32
 
 T = TypeVar("T")
-_contexts = threading.local()
+C = TypeVar("C")
+
+
+def per_thread(make: Callable[[], C]) -> Callable[[], C]:
+    """A getter of one ``make()`` for each thread that calls it: a zstd context may serve one call at a time (two
+    threads decompressing through one report valid data as corrupt)."""
+    local = threading.local()
+
+    def get() -> C:
+        made: C | None = getattr(local, "made", None)
+        if made is None:
+            made = local.made = make()
+        return made
+    return get
+
+
+_zstd_compressor = per_thread(zstandard.ZstdCompressor)
 
 
 def zstd_compress(data: bytes | bytearray) -> bytes:
     """``zstandard.compress(data)`` (level 3: mcap.Writer's bytes) with this thread's compression context, kept
     between chunks: a new one a chunk allocates and faults in its tables again (a sixth more time on depth frames)."""
-    context = getattr(_contexts, "zstd", None)
-    if context is None:
-        context = _contexts.zstd = zstandard.ZstdCompressor()
-    return context.compress(data)
+    return _zstd_compressor().compress(data)
 
 
 COMPRESSORS: dict[str, Callable[[bytes | bytearray], bytes]] = {
