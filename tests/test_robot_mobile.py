@@ -21,7 +21,8 @@ from consumers.robots.sim import connect, disconnect
 from eventlog.runtime.robots import ClosedLoop
 from producers.laser_session import laser_session
 from producers.robots import MobileDriver
-from producers.robots.mobile import NAMES, MobileRobotParams
+from producers.robots.gears import CSF_RATIO_50, smallest_size, twist
+from producers.robots.mobile import CSF_SIZES, NAMES, MobileRobotParams
 from producers.scenes.objects import OBJECTS
 from schemas import (
     BaseGoal,
@@ -322,6 +323,44 @@ def test_the_default_joint_zero_error_is_the_calibrated_arms_fraction_of_a_milli
     per_degree = 1000.0 * float(np.mean(errors))
     assert 10.0 < per_degree < 17.0, per_degree
     assert 0.1 < per_degree * MobileRobotParams().joint_zero_sigma_deg < 0.4
+
+
+def test_a_gears_twist_follows_the_catalogs_two_lines_and_the_arms_sizes_carry_its_weight(
+        arm: MobileManipulator) -> None:
+    """gears: the twist at T1 is the catalog's phi1 (T1/K1, printed beside it: 5.5e-4 rad for size 25, 4.9e-4 for
+    17), grows at K2 past it, keeps the torque's sign; CSF_SIZES are the smallest sizes whose T2 covers each joint's
+    largest gravity torque over its range."""
+    assert twist([14.0, 3.9], (25, 17)) == pytest.approx([5.6e-4, 4.8e-4], abs=1e-5)
+    t1, k1, t2, k2 = CSF_RATIO_50[25]
+    assert twist([-t2], (25,))[0] == pytest.approx(-(t1 / k1 + (t2 - t1) / k2))
+    lower, upper = np.array([lo for lo, _ in SPEC.limits]), np.array([hi for _, hi in SPEC.limits])
+    poses = np.random.default_rng(2).uniform(lower, upper, (3000, len(lower)))
+    n = len(SPEC.arm_joints)
+    gravity = np.abs([arm.inverse_dynamics([*q, 0.03, 0.03], [0.0] * (n + 2), [0.0] * (n + 2))[:n] for q in poses])
+    assert tuple(smallest_size(t) for t in gravity.max(axis=0)) == CSF_SIZES
+    with pytest.raises(ValueError, match="no CSF gear"):
+        smallest_size(200.0)
+
+
+def test_with_its_gears_the_arm_sags_below_its_readings_which_still_read_the_command() -> None:
+    """MobileRobotParams.gear_sizes: the links lag their motors under the arm's weight, the tool 0.3-1 mm lower at
+    a pose over the table, and the JointState (encoders on the motors) reads the commanded angles."""
+    params = MobileRobotParams(joint_zero_sigma_deg=0.0, gear_sizes=CSF_SIZES)
+    driver = MobileDriver(seed=5, params=params)
+    goal = list(np.add(SPEC.home, (0.2, -0.2, -0.2, 0.1, 0.2, -0.1)))
+    truth = ObjectTruth(header=Header(0, 0, "world"), trial=0, object_id="J", name="wrapping container",
+                        pose=Pose(Vector3(0.55, 0.0, 0.22)), size=Vector3(0.3, 0.05, 0.05))
+    driver.on_event(topics.TRIAL, _trial_start(0, "J"))
+    driver.on_event(topics.TRUTH_OBJECT, truth)
+    move = JointTrajectory(header=Header(0, 0), robot=ROBOT, trial=0, joint_names=ARM,
+                           points=[JointTrajectoryPoint(goal, [0.0] * 6, [0.0] * 6, 10**9)])
+    states = [e for t, e in driver.on_event(topics.MOBILE_TRAJECTORY, move) if t == topics.MOBILE_JOINTS]
+    world = driver.world
+    assert world is not None
+    sag = world.arm.fk(world.arm.arm_q())[:3, 3] - world.arm.fk(np.array(goal))[:3, 3]
+    assert -1e-3 < sag[2] < -3e-4 and np.linalg.norm(sag) < 1.5e-3, sag
+    np.testing.assert_allclose(states[-1].position[3:9], goal, atol=0.003)
+    driver.finish()
 
 
 def test_the_food_bag_is_grasped_from_above_because_it_gives_under_the_fingers(monkeypatch) -> None:

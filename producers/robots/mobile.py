@@ -48,12 +48,16 @@ from schemas.robot import TaskStage
 from ..scenes.foam import foam_contact
 from ..scenes.objects import OBJECTS, build_floor, build_object, build_support, build_table
 from .driver import CLOSED, Driver, Output, gripper_problem
+from .gears import twist
 
 NAMES = BASE_JOINT_NAMES + SPEC.joint_names
 _LOCALISATION = 7
 """The random stream of the base's self-localisation error: seeded_rng(seed, _LOCALISATION, trial)."""
 _JOINT_ZEROS = 8
 """The random stream of the arm's joint zero errors, one draw a session: seeded_rng(seed, _JOINT_ZEROS)."""
+CSF_SIZES = (8, 25, 17, 8, 8, 8)
+"""The arm's gears by ``gears.smallest_size`` of each joint's largest gravity torque anywhere in its range: 33 Nm
+at the shoulder, 12 at the elbow, under 1 at the wrist, none about the yaw and roll axes (tested)."""
 OPEN_FORCE_N = 20.0
 """The fingers' motor force holding them open between trials."""
 
@@ -84,6 +88,13 @@ class MobileRobotParams:
     Without External Measurement Devices", arXiv:2503.12584), 0.74 degree here. The paper's arm is the more
     accurate part of its robot, its base's error the larger (Shintani et al. 2021, Sec. 4.3.2), and the base's
     error here is below 1 cm, so the calibrated figure is the one taken; docs/fidelity.md shows both."""
+    gear_sizes: tuple[int, ...] | None = None
+    """Each arm joint's strain-wave gear (a Harmonic Drive CSF size, ratio 1/50, ``gears``; ``CSF_SIZES`` this
+    arm's), or None: rigid gears. With gears, each link sags under the arm's own weight by its gear's torsion,
+    which the encoder on the motor never sees, so the tool stands 0.4-0.8 mm lower at the table than the planner's
+    kinematics put it. Off by default: the calibrated arm's residual of ``joint_zero_sigma_deg`` was measured
+    under gravity, so it holds what calibration leaves of the sag; the twist on top of it is an arm calibrated
+    without its weight (docs/fidelity.md, "Why L fails", measures both)."""
     settle_s: float = 0.25
     """The object settles on the table before the trial's first command."""
     hold_s: float = 0.5
@@ -236,8 +247,6 @@ class _World:
         self.statics = tuple(b for k, b in self.bodies.items() if k != "object" and b is not None)
         for static in self.statics:  # the kinematic base drives past furniture; the map keeps it off the table
             pb.setCollisionFilterPair(self.arm.body, static, -1, -1, 0, physicsClientId=client)
-        self.arm.hold(np.array(SPEC.home) + zero_error)
-        self.arm.hold_fingers(SPEC.finger_travel, OPEN_FORCE_N)
         self.step_ns = round(params.time_step_s * 1e9)
         self.every = max(1, round(1.0 / (params.joint_state_hz * params.time_step_s)))
         self.steps = 0
@@ -245,6 +254,8 @@ class _World:
         n = len(SPEC.arm_joints)
         self.target, self.rates = np.array(SPEC.home), (np.zeros(n), np.zeros(n))
         self.fingers = [SPEC.finger_travel] * 2
+        self.arm.hold(self._actual())
+        self.arm.hold_fingers(SPEC.finger_travel, OPEN_FORCE_N)
         self.base_velocity = (0.0, 0.0, 0.0)
         self.grip_width, self.grip_load = 2 * SPEC.finger_travel, 0.0
         self.samples: list[tuple] = []
@@ -271,7 +282,7 @@ class _World:
                                   self.arm.upper, self._joints(), self.params.max_jump_rad)
 
     def _joints(self) -> np.ndarray:
-        return self.target if self.kinematic else self.arm.arm_q() - self.zero_error
+        return self.target if self.kinematic else self._reading(self.arm.arm_q())
 
     def drive(self, goal: BaseGoal, rng: np.random.Generator) -> None:
         """Drive straight to the goal; the base ends off it by the localisation error, believing it is on it."""
@@ -370,13 +381,29 @@ class _World:
         """The arm follows its path exactly from where the dynamics left it, at rest, until it touches the object."""
         position = self.arm.joint_states()[0]
         n = len(SPEC.arm_joints)
-        self.target, self.fingers = np.array(position[:n]) - self.zero_error, position[n:]
+        self.target, self.fingers = self._reading(np.array(position[:n])), position[n:]
         self.rates = (np.zeros(n), np.zeros(n))
         self.kinematic = True
 
     def _actual(self) -> np.ndarray:
-        """Where the arm's joints really go for the target its encoders are to read."""
-        return self.target + self.zero_error
+        """Where the arm's links really go for the target its encoders are to read: the motors off it by the joint
+        zero errors, the links off the motors by their gears' twist under the arm's weight there."""
+        motors = self.target + self.zero_error
+        return motors - self._twist(motors)
+
+    def _reading(self, links: np.ndarray) -> np.ndarray:
+        """What the encoders read with the links at ``links``."""
+        return links + self._twist(links) - self.zero_error
+
+    def _twist(self, q: np.ndarray) -> np.ndarray:
+        """The gears' torsion with the arm standing still at ``q``, in the direction its weight turns each joint
+        (the holding torque's sign: a link lags its motor)."""
+        sizes = self.params.gear_sizes
+        if sizes is None:
+            return np.zeros(len(q))
+        n = len(q)
+        holding = self.arm.inverse_dynamics([*q, *self.fingers], [0.0] * (n + 2), [0.0] * (n + 2))[:n]
+        return twist(holding, sizes)
 
     def _step(self, record: bool = True) -> None:
         """One time step towards the arm's target: the dynamics, or (kinematic) the arm set on its path and the
@@ -402,7 +429,7 @@ class _World:
             else:
                 actual, speeds, effort = self.arm.joint_states()
                 n = len(SPEC.arm_joints)
-                position = [*(np.array(actual[:n]) - self.zero_error).tolist(), *actual[n:]]
+                position = [*self._reading(np.array(actual[:n])).tolist(), *actual[n:]]
             self.samples.append((self.steps, [*self.believed, *position], [*self.base_velocity, *speeds],
                                  [0.0, 0.0, 0.0, *effort], self._gripper(position)))
 
