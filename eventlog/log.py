@@ -17,7 +17,10 @@ from typing import TYPE_CHECKING, Any
 
 from eventlog.errors import EventlogError
 from eventlog.files.reader import LogMessage, LogReader
-from schemas import Event
+from schemas import MAX_STAMP_NS, Event
+
+MAX_SECONDS = MAX_STAMP_NS / 1e9
+"""The latest ``start``/``end`` (s): past it no stamp lies."""
 
 if TYPE_CHECKING:
     import numpy
@@ -56,27 +59,30 @@ class Log:
     """An MCAP log (a path or an fsspec URL) seen through optional topic and time filters.
 
     ``start`` and ``end`` are seconds from the log's first message; events are those with
-    ``start <= t < end``. A cut file reads up to the damage when ``partial`` is set.
+    ``start <= t < end``. A cut file reads up to the damage when ``partial`` is set. Threads may read one log at
+    once (each reads on a file handle of its own).
     """
 
     def __init__(self, source: str | Path, *, topics: Iterable[str] | str | None = None,
                  start: float | None = None, end: float | None = None, partial: bool = False):
         self._topics = [topics] if isinstance(topics, str) else None if topics is None else list(topics)
         for name, value in (("start", start), ("end", end)):
-            if value is not None and (not math.isfinite(value) or value < 0):
-                raise EventlogError(f"{name} must be a finite number of seconds >= 0, not {value}")
+            if value is not None and (not math.isfinite(value) or not 0 <= value <= MAX_SECONDS):
+                raise EventlogError(f"{name} must be a finite number of seconds from 0 to {MAX_SECONDS:.0f}, "
+                                    f"not {value}")
         if start is not None and end is not None and end < start:
             raise EventlogError(f"end ({end} s) is before start ({start} s)")
         self._reader = LogReader(source, partial=partial)
         self.path = self._reader.source
         """The path or URL as given."""
-        first = self.summary.start_ns
-        self._start_ns = None if start is None else first + round(start * 1e9)
-        self._end_ns = None if end is None else first + round(end * 1e9)
-        unknown = sorted(set(self._topics or ()) - set(self.topics))
-        if unknown:
+        try:
+            first = self.summary.start_ns
+            self._start_ns = None if start is None else first + round(start * 1e9)
+            self._end_ns = None if end is None else first + round(end * 1e9)
+            self._check_topics(self._topics or (), in_view=False)
+        except BaseException:
             self._reader.close()
-            raise EventlogError(f"{source}: no topic {', '.join(unknown)} (topics: {', '.join(self.topics)})")
+            raise
 
     def close(self) -> None:
         """Close the file (``with eventlog.open(...) as log:`` does it at the end)."""
@@ -117,7 +123,19 @@ class Log:
     def messages(self, topics: Iterable[str] | str | None = None, *, raw: bool = False) -> Iterator[LogMessage]:
         """Every message within the filters in (log_time, topic, sequence) order, with its bytes and times."""
         wanted = [topics] if isinstance(topics, str) else self._topics if topics is None else list(topics)
+        if topics is not None:
+            self._check_topics(wanted or (), in_view=True)
         return self._reader.messages(wanted, start_ns=self._start_ns, end_ns=self._end_ns, raw=raw)
+
+    def _check_topics(self, topics: Iterable[str], *, in_view: bool) -> None:
+        """Refuse topics the file does not have, or (``in_view``) that the topics it was opened with leave out."""
+        unknown = sorted(set(topics) - set(self.topics))
+        if unknown:
+            raise EventlogError(f"{self.path}: no topic {', '.join(unknown)} (topics: {', '.join(self.topics)})")
+        outside = sorted(set(topics) - set(self._topics)) if in_view and self._topics is not None else []
+        if outside:
+            raise EventlogError(f"{self.path}: topic {', '.join(outside)} is outside the topics this log was opened "
+                                f"with ({', '.join(self._topics or ())})")
 
     def events(self, topics: Iterable[str] | str | None = None) -> Iterator[tuple[str, Event]]:
         """(topic, event) for every message of a known schema (built-in or plugin) within the filters."""
@@ -126,8 +144,7 @@ class Log:
                 yield m.topic, m.event
 
     def _one_topic(self, topic: str) -> str:
-        if topic not in self.topics:
-            raise EventlogError(f"{self.path}: no topic {topic} (topics: {', '.join(self.topics)})")
+        self._check_topics([topic], in_view=True)
         return topic
 
     def to_arrow(self, topic: str, *, images: bool = False) -> pyarrow.Table:
@@ -145,6 +162,9 @@ class Log:
         import numpy as np
 
         values = [_field(event, field, topic) for _, event in self.events(self._one_topic(topic))]
+        if not values and self.topics[topic].messages:
+            raise EventlogError(f"{self.path}: {topic} has no typed events (schema {self.topics[topic].schema!r} "
+                                "is not a registered event type): read it with messages() or to_arrow()")
         return np.asarray(values)
 
     def images(self, topic: str) -> Iterator[tuple[int, numpy.ndarray]]:

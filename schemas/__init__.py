@@ -1,6 +1,6 @@
 """The one definition of every event: msgspec Structs, registered by schema name."""
 
-from ._base import SCHEMAS, Event, Header, lookup
+from ._base import MAX_STAMP_NS, SCHEMAS, Event, Header, lookup
 from ._jsonschema import json_schema
 from .foxglove import CameraCalibration, FrameTransform, PoseInFrame, RawImage
 from .geometry import IDENTITY, Pose, Quaternion, Time, Vector3
@@ -24,7 +24,7 @@ from .teach import GraspFeatures, LapelScores, TeachEvaluation, TeachSkip, VarMo
 from .truth import ObjectTruth, ShirtTruth
 
 __all__ = [
-    "SCHEMAS", "Event", "Header", "json_schema", "lookup",
+    "MAX_STAMP_NS", "SCHEMAS", "Event", "Header", "json_schema", "lookup",
     "CameraCalibration", "FrameTransform", "PoseInFrame", "RawImage",
     "GraspPoint", "IDENTITY", "Pose", "Quaternion", "Time", "Vector3",
     "DragPoints", "LaserEvaluation", "LaserGrasp", "LaserGraspResult", "ObjectSuccess",

@@ -6,6 +6,9 @@ from typing import Any, ClassVar
 
 import msgspec
 
+MAX_STAMP_NS = 2**63 - 1
+"""The latest header stamp (int64 nanoseconds, as every timeline and table reads them): one before 1970 or past it
+is out of range."""
 SCHEMAS: dict[str, type[Event]] = {}
 """Every event type, by its schema name (e.g. ``eventlog.LeapFrame``)."""
 

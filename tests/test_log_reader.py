@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import random
 import threading
 from pathlib import Path
@@ -201,7 +202,8 @@ def test_any_cut_or_corruption_reads_a_clean_prefix_or_fails_in_one_line(tmp_pat
 
 
 def test_threads_reading_at_once_each_get_the_whole_log(tmp_path: Path) -> None:
-    """zstd's contexts serve one call at a time: readers in several threads must not share one."""
+    """zstd's contexts and a file's position serve one caller at a time: readers in several threads, of the file
+    and of one LogReader shared by all, each get every message."""
     events = stream(4000, 1_000_000)
     with LogWriter(tmp_path / "log.mcap", chunk_bytes=8 * 1024) as writer:
         for topic, event in events:
@@ -210,12 +212,14 @@ def test_threads_reading_at_once_each_get_the_whole_log(tmp_path: Path) -> None:
         expected = list(reader.events())
     assert len(expected) == len(events)
     results: list[object] = []
+    shared = LogReader(tmp_path / "log.mcap", partial=True)
 
     def read() -> None:
         try:
             for _ in range(3):
                 with LogReader(tmp_path / "log.mcap") as reader:
                     results.append(list(reader.events()) == expected)
+                results.append(list(shared.events()) == expected)
         except EventlogError as e:
             results.append(str(e))
 
@@ -224,4 +228,19 @@ def test_threads_reading_at_once_each_get_the_whole_log(tmp_path: Path) -> None:
         thread.start()
     for thread in threads:
         thread.join()
-    assert results == [True] * 12
+    assert results == [True] * 24
+    assert shared.contents.cut == ""
+    shared.close()
+    with pytest.raises(EventlogError, match="the log is closed"):
+        list(shared.events())
+
+
+def test_a_log_refused_on_opening_leaves_no_file_open(tmp_path: Path) -> None:
+    path = write_log(tmp_path / "log.mcap", stream(50, 10_000_000))
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[:-40])
+    before = len(os.listdir("/proc/self/fd"))
+    for _ in range(20):
+        with pytest.raises(EventlogError):
+            list(LogReader(cut).events())
+    assert len(os.listdir("/proc/self/fd")) == before

@@ -8,10 +8,8 @@ from __future__ import annotations
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.files.codec import PROTOBUF, decode_header, json_decoder
 from eventlog.files.protobuf import seq_of
+from schemas import MAX_STAMP_NS
 
-MAX_STAMP_NS = 2**63 - 1
-"""The latest header stamp a recording takes (int64 nanoseconds, as every timeline and table reads them); one
-before 1970 or past it is invalid."""
 RUN_LIMIT = 4096
 """The most messages written as one batch (``Recorder._take_run``)."""
 

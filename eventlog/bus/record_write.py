@@ -15,12 +15,12 @@ import zenoh
 
 from eventlog.bus.keys import topic_to_key
 from eventlog.bus.record_queue import Queued, TopicStats
-from eventlog.bus.record_runs import MAX_STAMP_NS, count_run, count_seqs, count_written, run_end, run_headers
+from eventlog.bus.record_runs import count_run, count_seqs, count_written, run_end, run_headers
 from eventlog.bus.session import SCHEMA_ROOT
 from eventlog.files.codec import JSON, PROTOBUF, decodable, decode_header, encode, event_type
 from eventlog.files.protobuf import seq_of
 from eventlog.files.writer import LogWriter
-from schemas import Header, InvalidMessage, topics
+from schemas import MAX_STAMP_NS, Header, InvalidMessage, topics
 
 SCHEMA_QUERY_S = 0.5
 """How long the writer waits for a player to serve a foreign schema."""

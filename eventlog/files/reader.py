@@ -25,6 +25,7 @@ from mcap.summary import Summary
 from eventlog.errors import EventlogError, warn
 from eventlog.files.chunks import ChunkError, check_crc, chunk_records, decompress, split_records
 from eventlog.files.codec import decodable, decode
+from eventlog.files.handles import ThreadHandles
 from eventlog.files.layout import (
     FOOTER,
     MAGIC,
@@ -116,29 +117,43 @@ class LogReader:
         """No warning of a damaged summary (a first look at a file that is read again)."""
         if local is not None:
             refuse_special(local)
+
+        def opener() -> IO[bytes]:
+            return open(local, "rb") if local is not None else open_url(str(path), "rb")
+
         try:
-            self._file = open(local, "rb") if local is not None else open_url(str(path), "rb")
+            first = opener()
         except FileNotFoundError:
             raise EventlogError(f"{path}: no such file") from None
         except IsADirectoryError:
             raise EventlogError(f"{path}: is a directory, not an MCAP file") from None
         except OSError as e:
             raise EventlogError(f"{path}: cannot open: {e.strerror}") from None
-        start = self._file.read(64)
+        start = first.read(64)
         if not start.startswith(MAGIC):
-            self._file.close()
+            first.close()
             if start.startswith(b"version https://git-lfs"):
                 raise EventlogError(f"{path}: not an MCAP file but a Git LFS pointer (fetch it with `git lfs pull`)")
             raise EventlogError(f"{path}: not an MCAP file")
-        self.summary = self._read_summary()
+        self._handles = ThreadHandles(opener, first, str(path))
+        try:
+            self.summary = self._read_summary()
+        except BaseException:
+            self.close()
+            raise
         self._contents: LogContents | None = None
         self._skips = 0
         self._fallback: Layout | None = None
         """The summary's schema and channel records, parsed one by one when a partial read needs them."""
         """Damaged parts the message reads met so far."""
 
+    @property
+    def _file(self) -> IO[bytes]:
+        """The file, on this thread's own handle (so readers in several threads do not move each other's)."""
+        return self._handles.get()
+
     def close(self) -> None:
-        self._file.close()
+        self._handles.close()
 
     def __enter__(self) -> LogReader:
         return self
