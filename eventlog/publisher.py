@@ -11,13 +11,17 @@ from eventlog.bus.session import EventPublisher, open_peer_session
 from eventlog.errors import EventlogError
 from schemas import Event, Header
 
+MAX_WAIT_S = 86_400.0
+"""The longest ``wait_for_subscriber`` takes: a day."""
+
 
 class Publisher:
     """Publishes events of one ``schema`` on ``topic``.
 
     Without ``listen``/``connect`` (or a ``session``) it connects to the default loopback endpoint the
     recorder listens on, as ``eventlog play`` and ``eventlog run`` do. ``header(stamp_ns)`` numbers the
-    events it stamps.
+    events it stamps, and they are to be published in that order: one publisher a thread (threads sharing one
+    would publish numbers out of order, which the recorder counts as losses and restarts).
     """
 
     def __init__(self, topic: str, schema: type[Event], *, connect: Sequence[str] = (), listen: Sequence[str] = (),
@@ -31,6 +35,7 @@ class Publisher:
         self._session = open_peer_session(listen, connect, listens=False) if session is None else session
         self._publisher = EventPublisher(self._session)
         self._seq = 0
+        self._closed = False
 
     @property
     def session(self) -> zenoh.Session:
@@ -45,6 +50,9 @@ class Publisher:
 
     def wait_for_subscriber(self, timeout: float = 10.0) -> None:
         """Return once a subscriber (the recorder, a live consumer) receives this topic; raise after ``timeout`` s."""
+        if not isinstance(timeout, (int, float)) or not 0 <= timeout <= MAX_WAIT_S:
+            raise EventlogError(f"timeout must be a number of seconds from 0 to {MAX_WAIT_S:g}, not {timeout!r}")
+        self._check_open()
         deadline = time.monotonic() + timeout
         while not self._publisher.matching(self.topic):
             if time.monotonic() > deadline:
@@ -52,13 +60,25 @@ class Publisher:
             time.sleep(0.01)
 
     def publish(self, event: Event) -> int:
-        """Put one event; return the payload bytes sent."""
+        """Put one event; return the payload bytes sent. An event that does not fit its schema (a NaN, a field of
+        the wrong type) is refused, as the recorder would refuse it."""
         if type(event) is not self.schema:
             raise EventlogError(f"{self.topic} carries {self.schema.__schema__}, not {type(event).__name__}")
-        return self._publisher.publish(self.topic, event)
+        self._check_open()
+        try:
+            return self._publisher.publish(self.topic, event)
+        except ValueError as e:
+            raise EventlogError(f"{self.topic}: {e}") from None
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise EventlogError(f"{self.topic}: the publisher is closed")
 
     def close(self) -> None:
-        """Undeclare the publisher and close the session it opened (not one it was given)."""
+        """Undeclare the publisher and close the session it opened (not one it was given); again does nothing."""
+        if self._closed:
+            return
+        self._closed = True
         self._publisher.close()
         if self._own:
             self._session.close()

@@ -11,8 +11,9 @@ from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import ConsumerSpec, parse_settings, specs_for
 from eventlog.runtime.replay import ReplayResult, check_inputs_agree, replay_file
 
-Settings = Mapping[str, Mapping[str, object]] | Iterable[str] | None
-"""``{"consumer": {"param": value}}`` or ``["consumer.param=value", ...]`` as ``--set`` takes them."""
+Settings = Mapping[str, Mapping[str, object]] | Iterable[str] | str | None
+"""``{"consumer": {"param": value}}`` or ``["consumer.param=value", ...]`` as ``--set`` takes them (or one such
+string)."""
 
 
 def _specs(consumers: Sequence[str] | str | None, settings: Settings, topics: Iterable[str] = ()) -> list[ConsumerSpec]:
@@ -22,7 +23,7 @@ def _specs(consumers: Sequence[str] | str | None, settings: Settings, topics: It
     elif isinstance(settings, Mapping):
         parsed = {name: dict(values) for name, values in settings.items()}
     else:
-        parsed = parse_settings(settings)
+        parsed = parse_settings([settings] if isinstance(settings, str) else settings)
     return specs_for(list(names) if names else None, parsed, topics)
 
 
@@ -54,11 +55,12 @@ def run(consumers: Sequence[str] | str | None = None, *, settings: Settings = No
     Returns the counts of events in, published and undecodable.
     """
     from eventlog.bus.session import open_peer_session
+    from eventlog.cli.options import MAX_DURATION_S
     from eventlog.runtime.consumer_specs import all_consumers
     from eventlog.runtime.live import run_live
 
-    if duration is not None and not (duration >= 0 and duration != float("inf")):
-        raise EventlogError(f"duration must be a finite number of seconds >= 0, not {duration}")
+    if duration is not None and not 0 <= duration <= MAX_DURATION_S:
+        raise EventlogError(f"duration must be a number of seconds from 0 to {MAX_DURATION_S:g}, not {duration}")
     specs = _specs(consumers or sorted(all_consumers()), settings)
     stop = stop or threading.Event()
     timer = threading.Timer(duration, stop.set) if duration is not None else None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import stat
 import subprocess
 import sys
 import threading
@@ -128,3 +130,112 @@ def test_run_from_python_stops_after_its_duration(endpoint: str) -> None:
             eventlog.run("laser.drag", connect=[endpoint], duration=float("inf"), stop=threading.Event())
     finally:
         peer.close()
+
+
+def _sample(seq: int, **fields: object) -> LaserSample:
+    values: dict = {"pan_rad": 0.1, "tilt_rad": 0.2, "range_m": 1.0, **fields}
+    return LaserSample(header=eventlog.Header(seq, START_NS + seq), **values)
+
+
+@pytest.mark.parametrize(("bad", "message"), [
+    (_sample(3, range_m=float("nan")), "Expected `float`, got `null`"),
+    (_sample(3, pan_rad=float("inf")), "Expected `float`, got `null`"),
+    (_sample(3, pan_rad="x"), "Expected `float`, got `str`"),
+    (LaserSample(header=eventlog.Header(-1, START_NS), pan_rad=0, tilt_rad=0, range_m=1), "seq -1 does not fit"),
+    (LaserSample(header=eventlog.Header(3, -5), pan_rad=0, tilt_rad=0, range_m=1), "stamp_ns -5 is not a time"),
+    ({"header": 1}, "a dict is not an event"),
+])
+def test_the_writer_refuses_an_event_no_reader_could_read_and_keeps_what_it_had(
+        tmp_path: Path, bad: object, message: str) -> None:
+    """A Struct does not check its fields when built (JSON writes NaN as null): the writer refuses such an event in
+    one line, writes nothing of it, and the file keeps every event before and after it."""
+    with eventlog.Writer(tmp_path / "w.mcap") as writer:
+        writer.write("lab/laser", _sample(0))
+        with pytest.raises(eventlog.EventlogError, match=message):
+            writer.write("lab/laser", bad)  # type: ignore[arg-type]
+        writer.write("lab/laser", _sample(1))
+    with eventlog.open(tmp_path / "w.mcap") as log:
+        assert [e for _, e in log.events()] == [_sample(0), _sample(1)]
+
+
+def test_a_writer_refuses_misuse_in_one_line_and_closes_once(tmp_path: Path) -> None:
+    for kwargs, message in (({"compression": "gzip"}, "not one of zstd, lz4, none"),
+                            ({"chunk_bytes": 0}, "chunk_bytes must be")):
+        with pytest.raises(eventlog.EventlogError, match=message):
+            eventlog.Writer(tmp_path / "x.mcap", **kwargs)
+    with pytest.raises(eventlog.EventlogError, match="is a directory"):
+        eventlog.Writer(tmp_path)
+    with pytest.raises(eventlog.EventlogError, match="not a path, URL or binary file"):
+        eventlog.Writer(None)  # type: ignore[arg-type]
+    writer = eventlog.Writer(tmp_path / "w.mcap")
+    writer.write("lab/laser", _sample(0))
+    for call, message in ((lambda: writer.write(3, _sample(1)), "not a topic"),  # type: ignore[arg-type]
+                          (lambda: writer.channel("c/d", "x", metadata={"a": 1}), "metadata must map strings"),
+                          (lambda: writer.write_bytes(999, b"{}", 0, 0, 0), "no channel 999")):
+        with pytest.raises(eventlog.EventlogError, match=message):
+            call()
+    writer.close()
+    writer.close()
+    with pytest.raises(eventlog.EventlogError, match="the writer is closed"):
+        writer.write("lab/laser", _sample(1))
+    with eventlog.open(tmp_path / "w.mcap") as log:
+        assert [e for _, e in log.events()] == [_sample(0)]
+
+
+def test_threads_writing_to_one_writer_make_a_whole_file(tmp_path: Path) -> None:
+    with eventlog.Writer(tmp_path / "w.mcap", chunk_bytes=4096, compress_threads=2) as writer:
+        def write(topic: str) -> None:
+            for seq in range(1500):
+                writer.write(topic, _sample(seq))
+
+        threads = [threading.Thread(target=write, args=(f"lab/laser{i}",)) for i in range(4)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    with eventlog.open(tmp_path / "w.mcap") as log:
+        assert log.summary.messages == 6000 and not log.summary.cut
+        assert sorted(e.header.seq for t, e in log.events() if t == "lab/laser2") == list(range(1500))
+
+
+def test_a_log_refuses_topics_it_does_not_show_and_arrays_of_untyped_topics(tmp_path: Path) -> None:
+    path = write_log(tmp_path / "a.mcap", stream(20, 10_000_000))
+    with eventlog.open(path, topics=[topics.LASER_SAMPLE]) as log:
+        with pytest.raises(eventlog.EventlogError, match="no topic eventlog/lep/hand"):
+            list(log.events("eventlog/lep/hand"))
+        with pytest.raises(eventlog.EventlogError, match="outside the topics this log was opened with"):
+            list(log.events(topics.LEAP_GESTURE))
+    with pytest.raises(eventlog.EventlogError, match="start must be a finite number"):
+        eventlog.open(path, start=1e300)
+    with eventlog.Writer(tmp_path / "foreign.mcap") as writer:
+        channel = writer.channel("lab/foo", "lab.Unregistered")
+        writer.write_bytes(channel, b'{"x": 1}', START_NS, START_NS, 0)
+    with eventlog.open(tmp_path / "foreign.mcap") as log:
+        with pytest.raises(eventlog.EventlogError, match="has no typed events"):
+            log.array("lab/foo", "x")
+        assert list(log.to_pandas("lab/foo")["x"]) == [1]
+
+
+def test_a_publisher_refuses_what_the_recorder_would_and_closes_once(endpoint: str) -> None:
+    with eventlog.Publisher("eventlog/lab/laser", LaserSample, connect=[endpoint]) as publisher:
+        with pytest.raises(eventlog.EventlogError, match="Expected `float`, got `null`"):
+            publisher.publish(_sample(0, range_m=float("nan")))
+        for timeout in (float("nan"), -1.0, float("inf")):
+            with pytest.raises(eventlog.EventlogError, match="timeout must be a number of seconds"):
+                publisher.wait_for_subscriber(timeout)
+    publisher.close()
+    with pytest.raises(eventlog.EventlogError, match="the publisher is closed"):
+        publisher.publish(_sample(1))
+
+
+def test_replay_refuses_settings_a_hash_cannot_tell_apart_and_special_files(tmp_path: Path) -> None:
+    recording = REPO / "recordings" / "laser.mcap"
+    for value in (float("nan"), float("inf")):
+        with pytest.raises(eventlog.EventlogError, match="bad parameter"):
+            eventlog.replay(recording, tmp_path / "r.mcap", consumers=["laser.drag", "laser.grasp"],
+                            settings={"laser.grasp": {"max_gap_m": value}})
+    fifo = tmp_path / "out.fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(eventlog.EventlogError, match="not a regular file"):
+        eventlog.replay(recording, fifo, consumers=["laser.drag"], force=True)
+    assert stat.S_ISFIFO(fifo.stat().st_mode)

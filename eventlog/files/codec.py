@@ -32,15 +32,31 @@ def decodable(schema: str, encoding: str) -> bool:
 
 
 def encode(event: Event) -> bytes:
-    """The bytes of an event in its schema's ``message_encoding``."""
+    """The bytes of an event in its schema's ``message_encoding``; ``ValueError`` when they would not decode back
+    as its type (see ``encode_json``; protobuf's own checks for Foxglove's types)."""
     if type(event).__schema__ in protobuf.SCHEMAS:
         return protobuf.encode(event)
-    return _encoder.encode(event)
+    return encode_json(event)
 
 
 def encode_json(event: Event) -> bytes:
-    """The msgspec JSON bytes of an event, whatever its schema's message encoding."""
-    return _encoder.encode(event)
+    """The msgspec JSON bytes of an event, whatever its schema's message encoding.
+
+    ``ValueError`` when they do not decode back as its type: a Struct does not check its fields when built, so a
+    NaN or infinite float (which JSON writes as null), a string for a number or a value outside a Literal would
+    otherwise make a message that no reader can decode.
+    """
+    data = _encoder.encode(event)
+    try:
+        _typed_decoder(type(event)).decode(data)
+    except msgspec.ValidationError as e:
+        raise ValueError(f"{type(event).__schema__ or type(event).__name__} does not fit its schema: {e}") from None
+    return data
+
+
+@cache
+def _typed_decoder(event_class: type[Event]) -> msgspec.json.Decoder:
+    return msgspec.json.Decoder(event_class)
 
 
 def event_type(schema: str) -> type[Event] | None:

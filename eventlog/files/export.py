@@ -187,9 +187,11 @@ class Exported:
     rows: int
 
 
-def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topics: Sequence[str] | None = None,
+def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topics: Sequence[str] | str | None = None,
            images: str = "none", force: bool = False) -> list[Exported]:
-    """Write one table per topic of ``source`` into ``folder`` (created if missing); return what was written."""
+    """Write one table per topic of ``source`` (or of ``topics``: a list, or one topic) into ``folder`` (created if
+    missing); return what was written."""
+    topics = [topics] if isinstance(topics, str) else topics
     if fmt not in FORMATS:
         raise EventlogError(f"--format must be one of {', '.join(FORMATS)}, not {fmt!r}")
     if images not in IMAGE_MODES:

@@ -45,6 +45,8 @@ def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str 
         raise EventlogError(f"{path}: already exists (use --force to overwrite)")
     if path.is_dir():
         raise EventlogError(f"{path}: is a directory")
+    if path.exists() and not path.is_file():
+        raise EventlogError(f"{path}: is not a regular file (a device, FIFO or socket): give a file to write")
     if not path.parent.exists():
         raise EventlogError(f"{path.parent}: no such directory")
     if not os.access(path.parent, os.W_OK):

@@ -130,6 +130,7 @@ def _spec(cls: type[Consumer], overrides: dict[str, object]) -> ConsumerSpec:
     values.update(overrides)
     try:
         params = msgspec.convert(values, cls.Params)
+        msgspec.json.decode(msgspec.json.encode(params), type=cls.Params)  # a NaN or an infinity would hash as null
     except msgspec.ValidationError as e:
         raise EventlogError(f"consumer {cls.name}: bad parameter: {e}") from None
     files = {name: _read_param_file(cls.name, name, getattr(params, name)) for name in cls.file_params}
