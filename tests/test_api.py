@@ -180,6 +180,12 @@ def test_a_writer_refuses_misuse_in_one_line_and_closes_once(tmp_path: Path) -> 
         writer.write("lab/laser", _sample(1))
     with eventlog.open(tmp_path / "w.mcap") as log:
         assert [e for _, e in log.events()] == [_sample(0)]
+    with pytest.raises(eventlog.EventlogError, match="already exists"):
+        eventlog.Writer(tmp_path / "w.mcap")
+    with eventlog.Writer(tmp_path / "w.mcap", overwrite=True) as writer:
+        writer.write("lab/laser", _sample(5))
+    with eventlog.open(tmp_path / "w.mcap") as log:
+        assert [e for _, e in log.events()] == [_sample(5)]
 
 
 def test_threads_writing_to_one_writer_make_a_whole_file(tmp_path: Path) -> None:

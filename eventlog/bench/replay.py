@@ -109,7 +109,7 @@ def bench_file(recording: Path, workdir: Path, runs: int = 3) -> dict[str, Any]:
 
 def as_json(recording: Path, output: Path) -> None:
     """The same log with every event in JSON, Foxglove's types as they were written before they were protobuf."""
-    with LogReader(recording) as reader, LogWriter(output) as writer:
+    with LogReader(recording) as reader, LogWriter(output, overwrite=True) as writer:
         for record in reader.contents.metadata:
             writer.metadata(record.name, record.metadata)
         for m in reader.messages():

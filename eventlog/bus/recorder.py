@@ -170,7 +170,8 @@ class Recorder:
         leaves a valid start."""
         path = self.plan.path(self.output, len(self.files))
         self._messages.writer = LogWriter(path, size_limit=file_size_limit(), compression=self.plan.compression,
-                                 chunk_bytes=self.plan.chunk_bytes, compress_threads=default_threads())
+                                 chunk_bytes=self.plan.chunk_bytes, compress_threads=default_threads(),
+                                 overwrite=True)
         self._messages.writer.reserve = file_reserve(self.stats)
         self._messages.writer.metadata("session", {**self._session_metadata, "file_index": str(len(self.files))}
                               if self.plan.numbered else self._session_metadata)

@@ -56,7 +56,7 @@ class Recovered:
 
 def _copy(reader: LogReader, rows: Iterator[_Row], path: Path) -> tuple[int, set[str]]:
     """Write ``rows``, then the metadata and attachments of ``reader``, into a new log at ``path``."""
-    with LogWriter(path) as writer:
+    with LogWriter(path, overwrite=True) as writer:
         count, topics = 0, set()
         for schema, channel, log_time, sequence, publish_time, data in rows:
             channel_id = writer.channel(

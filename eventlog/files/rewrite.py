@@ -59,7 +59,7 @@ def rewrite(inputs: Sequence[Path], output: Path, *, topics: Iterable[str] | Non
         if missing:
             raise EventlogError(f"no input has topic {missing[0]}")
         with atomic_output(output, force=force, inputs=inputs) as tmp:
-            writer = LogWriter(tmp, compression=compression, chunk_bytes=chunk_bytes)
+            writer = LogWriter(tmp, compression=compression, chunk_bytes=chunk_bytes, overwrite=True)
             try:
                 streams = [_messages(r, wanted, *_window(r, start_s, end_s)) for r in readers]
                 for reader, channels, message in heapq.merge(*streams, key=lambda rm: (

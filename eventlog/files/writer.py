@@ -24,7 +24,7 @@ from eventlog.files.compress import CompressionPool
 from eventlog.files.mcap_writer import McapWriter
 from eventlog.files.size import SizeBudget, SizeLimitReached
 from eventlog.files.storage import is_url, open_url
-from schemas import MAX_STAMP_NS, Event, json_schema
+from schemas import Event, json_schema
 
 PROFILE = "eventlog"
 LIBRARY = f"eventlog {__version__}"
@@ -53,9 +53,13 @@ def _open_and_locked(method: Callable[Concatenate[LogWriter, P], R]) -> Callable
     return locked
 
 
+MAX_TIME_NS = 2**64 - 1
+"""The latest log or publish time an MCAP record holds (uint64 ns)."""
+
+
 def _check_time(name: str, value: object) -> None:
-    if not isinstance(value, int) or not 0 <= value <= MAX_STAMP_NS:
-        raise EventlogError(f"{name} {value!r} is not a time in ns from 0 to 2^63 - 1")
+    if not isinstance(value, int) or not 0 <= value <= MAX_TIME_NS:
+        raise EventlogError(f"{name} {value!r} is not a time in ns from 0 to 2^64 - 1")
 
 
 class LogWriter:
@@ -66,11 +70,12 @@ class LogWriter:
     ``reserve`` bytes for the caller's last records) raises ``SizeLimitReached`` instead. With
     ``compress_threads``, closed chunks are compressed on that many threads while the next fills (the same bytes).
     Threads may share a writer (one call at a time); a call it refuses (``EventlogError``) writes nothing, and
-    once closed it refuses every write.
+    once closed it refuses every write. An existing file is not replaced unless ``overwrite`` says so.
     """
 
     def __init__(self, output: str | Path | IO[bytes], *, chunk_bytes: int = CHUNK_BYTES,
-                 compression: str = "zstd", size_limit: int | None = None, compress_threads: int = 0):
+                 compression: str = "zstd", size_limit: int | None = None, compress_threads: int = 0,
+                 overwrite: bool = False):
         if compression not in COMPRESSIONS:
             raise EventlogError(f"compression {compression!r}: not one of {', '.join(COMPRESSIONS)}")
         for name, value, low in (("chunk_bytes", chunk_bytes, 1), ("compress_threads", compress_threads, 0)):
@@ -82,6 +87,8 @@ class LogWriter:
         """What is written: the path or URL as given (a stream's name)."""
         self._local = isinstance(output, (str, Path)) and not is_url(output)
         """Whether the file is on the local disk (``abandon`` can cut it back)."""
+        if self._local and not overwrite and Path(output).is_file():  # type: ignore[arg-type]
+            raise EventlogError(f"{output}: already exists (overwrite=True replaces it)")
         try:
             self._file: IO[bytes] | None = (open_url(output, "wb") if is_url(output) else open(output, "wb")) \
                 if isinstance(output, (str, Path)) else None
@@ -230,7 +237,7 @@ class LogWriter:
 
     def _check_messages(self, channels: Sequence[int], log_times: Sequence[int],
                         publish_times: Sequence[int]) -> None:
-        """Refuse messages on a channel not registered here, or at a time outside [0, 2^63 - 1] ns."""
+        """Refuse messages on a channel not registered here, or at a time outside [0, 2^64 - 1] ns."""
         unknown = set(channels) - self._channel_ids
         if unknown:
             raise EventlogError(f"{self.name}: no channel {min(unknown, key=str)!r} registered (``channel`` gives "

@@ -75,7 +75,7 @@ def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *
         events_in = events_out = 0
         first = last = None
         order = TimeOrder()
-        with (atomic_output(output, force=force, inputs=[input_path]) as tmp, LogWriter(tmp) as writer,
+        with (atomic_output(output, force=force, inputs=[input_path]) as tmp, LogWriter(tmp, overwrite=True) as writer,
               consumer_errors()):
             writer.metadata(PROVENANCE, provenance(input_path, specs, [d.name for d in drivers]))
             for topic, schema in sorted(loop.output_schemas.items()):
