@@ -173,3 +173,56 @@ def test_the_local_file_verbs_read_and_write_file_urls(cli, inputs, tmp_path, ve
 def test_the_local_file_verbs_refuse_a_remote_url_in_one_line(cli, inputs, tmp_path) -> None:
     assert cli("convert", "memory://log.mcap", "-o", tmp_path / "copy.mcap").one_line_error() == (
         "eventlog: memory://log.mcap: this verb takes local files only (info, replay, diff and export read URLs)")
+
+
+@pytest.mark.parametrize("verb", ["filter", "recover", "replay", "view", "diff --report junit", "export",
+                                  "train finddd"])
+def test_an_output_where_no_file_can_be_made_is_one_line(cli, inputs, tmp_path, verb) -> None:
+    """Under a regular file, or in /proc (where root passes os.access): exit 2 and one line, no internal error."""
+    command, *options = verb.split()
+    before = [options.pop(0)] if command == "train" else []
+    after = [inputs["good"], *options] if command == "diff" else options
+    for output, reason in ((inputs["not mcap"] / "x.out", "not a directory"),
+                           (Path("/proc/eventlog-test.out"), "")):
+        error = cli(command, *before, inputs["good"], *after, "-o", output).one_line_error()
+        assert error.startswith("eventlog: ") and "internal error" not in error and reason in error.lower(), error
+
+
+@pytest.mark.parametrize("verb", ["replay", "export"])
+def test_the_installed_command_refuses_an_output_in_its_own_memory(inputs, tmp_path, verb) -> None:
+    """memory:// ends with the process: the ``eventlog`` program refuses to write there (``main`` in a longer-lived
+    process, as these tests call it, keeps such outputs: test_storage.py)."""
+    result = subprocess.run(recorder_command(verb, inputs["good"], "-o", "memory://out/x.mcap"),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and result.stderr.startswith("eventlog: memory://out/x.mcap: memory:// lives in "
+                                                               "this process only"), result.stderr
+
+
+def test_an_archive_url_without_an_archive_and_a_bad_consumer_setting_are_one_line(cli, inputs, tmp_path) -> None:
+    assert "cannot open" in cli("info", "zip://x").one_line_error()
+    for setting, message in (("laser.grasp.spike_half_window=-1", "Expected `int` >= 1"),
+                             ("laser.grasp.ransac_iterations=1000000000", "Expected `int` <= 10000"),
+                             ("laser.planner.bearing_step_deg=1e-9", "Expected `float` >= 0.1")):
+        error = cli("replay", inputs["good"], "-o", tmp_path / "r.mcap", "--set", setting).one_line_error()
+        assert message in error, error
+
+
+def test_a_split_recording_refuses_an_earlier_ones_files_and_an_unreachable_peer(cli, tmp_path) -> None:
+    (tmp_path / "z_1.mcap").write_text("precious")
+    error = cli("record", "-o", tmp_path / "z.mcap", "--max-duration", "1", "--duration", "1",
+                "-l", free_endpoint()).one_line_error()
+    assert error == (f"eventlog: {tmp_path / 'z_1.mcap'}: already exists, a file an earlier split recording made "
+                     "(use --force to overwrite, or another output)")
+    assert (tmp_path / "z_1.mcap").read_text() == "precious"
+    dead = free_endpoint()
+    error = cli("record", "-o", tmp_path / "y.mcap", "--duration", "1", "-e", dead).one_line_error()
+    assert error == f"eventlog: nothing answers on {dead} (waited 3 s)"
+
+
+def test_experiment_seeds_past_the_range_and_a_bench_soak_of_nan_are_refused_before_any_work(cli, tmp_path) -> None:
+    error = cli("experiment", "teach", "--trials", "1", "--seed", str(2**63 - 1), "--seeds", "2", "-o",
+                tmp_path / "exp").one_line_error()
+    assert error == f"eventlog: --seed {2**63 - 1} with --seeds 2: the seeds run must lie from 0 to 2^63-1"
+    assert not (tmp_path / "exp").exists()
+    assert cli("bench", "all", "--soak-minutes", "nan").one_line_error() == \
+        "eventlog: --soak-minutes must be a finite number, not nan"

@@ -305,3 +305,10 @@ def test_replay_warns_of_a_damaged_summary_once(good: Path, tmp_path: Path, cli)
     damaged.write_bytes(bytes(data))
     result = cli("replay", damaged, "-o", tmp_path / "results.mcap").ok()
     assert result.stderr.count("the summary fails its CRC check") == 1
+
+
+def test_recover_names_chunks_over_the_limit_as_such_not_as_damaged(good: Path, tmp_path: Path, cli) -> None:
+    """--max-chunk-mb is a resource limit: a chunk over it is not read, which says nothing of its being whole."""
+    result = cli("--max-chunk-mb", "0.001", "recover", good, "-o", tmp_path / "out.mcap").ok()
+    assert "damaged chunk" not in result.flat, result.flat
+    assert "over the limit of 0.001 MB uncompressed, whole or not (eventlog --max-chunk-mb raises it)" in result.flat

@@ -104,6 +104,8 @@ def test_bad_input_in_a_task_is_a_one_line_error_not_a_retry(cli, cluster: str, 
     (["--grid", "teach.var.seed=1", "--grid", "teach.var.seed=2"], "twice"),
     (["--grid", "teach.var.seed=-1"], "teach.var"),
     (["--grid", "teach.var.seed=1", "--cluster", "not an address"], "expected a scheduler address"),
+    (["--grid", "teach.var.seed=1", "--cluster", "tcp://127.0.0.1:x"], "expected a scheduler address"),
+    (["--grid", "teach.var.seed=1", "--cluster", "tcp://127.0.0.1:99999"], "a port from 1 to 65535"),
     (["--grid", "teach.var.seed=1", "--cluster", "tcp://127.0.0.1:1"], "cannot reach the Dask scheduler"),
     (["--grid", "teach.var.seed=1", "-j", "0"], "--jobs must be >= 1"),
 ])

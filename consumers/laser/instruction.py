@@ -8,6 +8,7 @@ centroid is the grasping point Gp. Every failure is a result with a reason, neve
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -27,19 +28,20 @@ class InstructionParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True)
     and plane band sit a few resolutions wide; the other values are our modelling choices.
     """
 
-    seed: int = 0
+    seed: Annotated[int, msgspec.Meta(ge=0)] = 0
     """Seeds RANSAC; each drag draws from ``seeded_rng(seed, trial, drag sequence number)``."""
-    min_points: int = 10
-    spike_half_window: int = 3
-    spike_sigmas: float = 3.0
-    spike_floor_m: float = 0.015
-    max_gap_m: float = 0.03
-    plane_threshold_m: float = 0.015
-    ransac_iterations: int = 200
-    min_planarity: float = 0.02
+    min_points: Annotated[int, msgspec.Meta(ge=3, le=1_000_000)] = 10
+    spike_half_window: Annotated[int, msgspec.Meta(ge=1, le=1000)] = 3
+    spike_sigmas: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)] = 3.0
+    spike_floor_m: Annotated[float, msgspec.Meta(ge=0.0, le=10.0)] = 0.015
+    max_gap_m: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)] = 0.03
+    plane_threshold_m: Annotated[float, msgspec.Meta(gt=0.0, le=1.0)] = 0.015
+    ransac_iterations: Annotated[int, msgspec.Meta(ge=1, le=10_000)] = 200
+    """Hypotheses scored at once (a points x iterations matrix: the bound keeps it to tens of MB)."""
+    min_planarity: Annotated[float, msgspec.Meta(ge=0.0, le=1.0)] = 0.02
     """Second over first singular value of the kept spots below which they are collinear."""
-    min_start_end_m: float = 0.01
-    min_region_area_m2: float = 0.15e-4
+    min_start_end_m: Annotated[float, msgspec.Meta(ge=0.0, le=10.0)] = 0.01
+    min_region_area_m2: Annotated[float, msgspec.Meta(ge=0.0, le=10.0)] = 0.15e-4
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -31,42 +32,35 @@ class MobileParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Mobile grasp planning parameters. Paper figures: object about 50 cm from the robot, lift about 40 cm
     (Shintani et al. 2021, Sec. 4.1; shared/sensor-facts.md); the rest are modelling choices."""
 
-    standoffs_m: tuple[float, ...] = (0.5, 0.42, 0.58)
-    bearing_step_deg: float = 15.0
+    standoffs_m: Annotated[tuple[float, ...], msgspec.Meta(min_length=1, max_length=16)] = (0.5, 0.42, 0.58)
+    bearing_step_deg: Annotated[float, msgspec.Meta(ge=0.1, le=360.0)] = 15.0
     """Base poses are tried around the target in these steps, nearest the preferred bearing first."""
-    max_travel_m: float = 4.0
+    max_travel_m: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)] = 4.0
     table_centre: tuple[float, float] = LASER_TABLE_CENTRE
     table_size: tuple[float, float] = LASER_TABLE_SIZE
-    table_height: float = TABLE_HEIGHT
+    table_height: Annotated[float, msgspec.Meta(ge=0.0, le=5.0)] = TABLE_HEIGHT
     """The room map: the table the base must not drive into and the fingers must clear (schemas/layout.py)."""
-    finger_clearance_m: float = 0.005
-    clearance_m: float = 0.05
-    pregrasp_m: float = 0.12
-    hover_m: float = 0.1
+    finger_clearance_m: Annotated[float, msgspec.Meta(ge=0.0, le=1.0)] = 0.005
+    clearance_m: Annotated[float, msgspec.Meta(ge=0.0, le=1.0)] = 0.05
+    pregrasp_m: Annotated[float, msgspec.Meta(ge=0.0, le=2.0)] = 0.12
+    hover_m: Annotated[float, msgspec.Meta(ge=0.0, le=2.0)] = 0.1
     """The hand comes to the pre-grasp from this far above it, so it does not sweep over the table through the
     object on its way from home."""
-    lift_m: float = 0.40
-    ik_position_tol_m: float = 0.01
-    ik_orientation_tol_deg: float = 5.0
-    joint_speed_radps: float = 1.0
-    approach_speed_mps: float = 0.08
-    lift_speed_mps: float = 0.15
-    trajectory_hz: float = 50.0
+    lift_m: Annotated[float, msgspec.Meta(gt=0.0, le=2.0)] = 0.40
+    ik_position_tol_m: Annotated[float, msgspec.Meta(gt=0.0, le=1.0)] = 0.01
+    ik_orientation_tol_deg: Annotated[float, msgspec.Meta(gt=0.0, le=180.0)] = 5.0
+    joint_speed_radps: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)] = 1.0
+    approach_speed_mps: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)] = 0.08
+    lift_speed_mps: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)] = 0.15
+    trajectory_hz: Annotated[float, msgspec.Meta(gt=0.0, le=1000.0)] = 50.0
     """Points per second of the joint trajectories sent to the robot."""
-    grip_force_n: float = 20.0
+    grip_force_n: Annotated[float, msgspec.Meta(gt=0.0, le=1000.0)] = 20.0
     """Finger motor force limit (the gripper's finger effort)."""
-    load_threshold_n: float = 12.0
+    load_threshold_n: Annotated[float, msgspec.Meta(gt=0.0, le=1000.0)] = 12.0
     """Finger motor load at which closing stops (paper Sec. 3.6: "exceeds a fixed value")."""
-    min_lift_share: float = 0.8
+    min_lift_share: Annotated[float, msgspec.Meta(ge=0.0, le=1.0)] = 0.8
     """The object must rise at least this share of the lift to count as lifted: "vertically lifted the grasped
     object to a height of approximately 40 cm" (Sec. 4.1), so at least 32 cm and still held."""
-
-    def __post_init__(self) -> None:
-        positive = {k: getattr(self, k) for k in ("bearing_step_deg", "joint_speed_radps", "approach_speed_mps",
-                                                  "lift_speed_mps", "trajectory_hz", "grip_force_n", "lift_m")}
-        bad = [k for k, v in positive.items() if not (math.isfinite(v) and v > 0.0)]
-        if bad or not all(math.isfinite(v) and v > 0.0 for v in self.standoffs_m) or not self.standoffs_m:
-            raise ValueError(f"{', '.join(bad) or 'standoffs_m'} must be finite and above 0")
 
 
 @dataclass(frozen=True)

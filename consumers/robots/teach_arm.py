@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -46,25 +47,18 @@ ARM_JOINTS = SPEC.joint_names[:len(SPEC.arm_joints)]
 class TeachArmParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """How the teach arm's motions are planned."""
 
-    move_s: float = 2.0
+    move_s: Annotated[float, msgspec.Meta(gt=0.0, le=60.0)] = 2.0
     """Time to reach the baseline grasp (producers/teach.py ROBOT_MOVE)."""
-    grasp_height_m: float = 0.02
+    grasp_height_m: Annotated[float, msgspec.Meta(ge=0.0, le=1.0)] = 0.02
     """Sigma_G above the grasp point, so the finger tips (2 cm ahead of it) reach the cloth."""
-    command_interval_s: float = 0.02
+    command_interval_s: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)] = 0.02
     """Teleoperation targets closer together than this are merged."""
-    ik_position_tol_m: float = 0.01
-    ik_orientation_tol_deg: float = 5.0
-    grip_force_n: float = 20.0
-    settle_s: float = 1.0
+    ik_position_tol_m: Annotated[float, msgspec.Meta(gt=0.0, le=1.0)] = 0.01
+    ik_orientation_tol_deg: Annotated[float, msgspec.Meta(gt=0.0, le=180.0)] = 5.0
+    grip_force_n: Annotated[float, msgspec.Meta(gt=0.0, le=1000.0)] = 20.0
+    settle_s: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 1.0
     """The robot keeps the closing fingers' dynamics running this long after the finger tap."""
-    trajectory_hz: float = 50.0
-
-    def __post_init__(self) -> None:
-        values = (self.move_s, self.command_interval_s, self.grip_force_n, self.trajectory_hz)
-        if not all(math.isfinite(v) and v > 0.0 for v in values) or not math.isfinite(self.settle_s) \
-                or self.settle_s < 0.0:
-            raise ValueError("move_s, command_interval_s, grip_force_n and trajectory_hz must be finite and above 0, "
-                             "settle_s finite and at least 0")
+    trajectory_hz: Annotated[float, msgspec.Meta(gt=0.0, le=1000.0)] = 50.0
 
 
 def down_pose(position: np.ndarray, theta: float) -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import Annotated
 
 import msgspec
 import numpy as np
@@ -21,7 +22,7 @@ from .skips import TeachConsumer
 class LapelParams(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     model: str = "recordings/models/lapel.json"
     """Path of the lapel model file (its bytes arrive in ``files``)."""
-    max_frames: int = 3
+    max_frames: Annotated[int, msgspec.Meta(ge=1, le=1000)] = 3
     """Depth frames of a trial fused before scoring, at most."""
 
 

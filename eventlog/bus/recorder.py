@@ -77,11 +77,13 @@ class Recorder:
                  queue_bytes: int = QUEUE_BYTES, max_payload: int = MAX_PAYLOAD,
                  on_stop: Callable[[], None] | None = None, wanted: Callable[[str], bool] | None = None,
                  max_channels: int = MAX_CHANNELS, max_schemas: int = MAX_SCHEMAS, plan: FilePlan | None = None,
-                 start_paused: bool = False):
+                 start_paused: bool = False, overwrite: bool = True):
         """``on_stop`` is called from the writer thread when the recorder stops by itself: the file size limit
         (RLIMIT_FSIZE) is reached or a write failed; ``stop`` then raises with the reason. ``wanted`` picks
-        the topics to record (all by default). ``start_paused``: record nothing until resumed over zenoh."""
+        the topics to record (all by default). ``start_paused``: record nothing until resumed over zenoh.
+        Without ``overwrite`` a file that exists already is not replaced: the recording stops there, saying so."""
         self.output = Path(output)
+        self._overwrite = overwrite
         self.plan = (plan or FilePlan()).check()
         load_schemas()  # the plugins' schemas validate the first message: loaded now, not while samples wait
         self.files: list[Path] = []
@@ -171,7 +173,7 @@ class Recorder:
         path = self.plan.path(self.output, len(self.files))
         self._messages.writer = LogWriter(path, size_limit=file_size_limit(), compression=self.plan.compression,
                                  chunk_bytes=self.plan.chunk_bytes, compress_threads=default_threads(),
-                                 overwrite=True)
+                                 overwrite=self._overwrite)
         self._messages.writer.reserve = file_reserve(self.stats)
         self._messages.writer.metadata("session", {**self._session_metadata, "file_index": str(len(self.files))}
                               if self.plan.numbered else self._session_metadata)

@@ -13,6 +13,9 @@ Runs = Annotated[int, typer.Option(help="Runs of each measurement; the fastest c
 MAX_RUNS = 100
 """The most runs of one measurement (each repeats all of it)."""
 
+SOAK_MAX_MINUTES = 24 * 60.0
+"""The longest soak: a day."""
+
 
 def counted_runs(runs: int) -> int:
     """``--runs``, checked to be 1 .. MAX_RUNS."""
@@ -116,7 +119,7 @@ def bench_soak(
     from eventlog.bench.baseline import read_baseline
     from eventlog.bench.soak import run
 
-    within("--minutes", minutes, 0.0, 24 * 60.0, low_open=True, limit="a day")
+    within("--minutes", minutes, 0.0, SOAK_MAX_MINUTES, low_open=True, limit="a day")
     before = read_baseline(baseline, "soak")
     print_report("soak", run(minutes, seed), before)
 
@@ -131,6 +134,7 @@ def bench_all(
     from eventlog.bench.baseline import read_baseline
     from eventlog.bench.suite import run_all
 
+    within("--soak-minutes", soak_minutes, 0.0, SOAK_MAX_MINUTES, low_open=True, limit="a day")
     before = read_baseline(baseline, "all")
     names = [c.name or getattr(c.callback, "__name__", "") for c in bench_app.registered_commands if c.name != "all"]
     report = run_all(names, {"soak": ["--minutes", str(soak_minutes)]})

@@ -177,7 +177,8 @@ def run(
 
     specs = specs_for(consumer_names(consumers) or sorted(all_consumers()), parse_settings(settings or []))
     stop = stop_after(duration)
-    session = session_args(listen, connect, mode, config, multicast_scouting).open(listens=False)
+    session = session_args(listen, connect, mode, config, multicast_scouting).open(
+        listens=False, connect_timeout_s=CONNECT_TIMEOUT_S)
     err.print(f"running {', '.join(s.cls.name for s in specs)} (Ctrl-C to stop)")
     try:
         counts = run_live(session, specs, stop)

@@ -29,7 +29,7 @@ def experiment_teach(
     from eventlog.experiments.run import check_seeds, output_directory
     from eventlog.experiments.teach import run_seeds
 
-    check_seeds(seeds)
+    check_seeds(seeds, seed)
     _check_scenario("teach", seed, {"trials": trials, "buttons": buttons})
     directory = output_directory(output, _default_directory("teach", seed, seeds, f"b{buttons}"), force=force)
     run_seeds(trials, seed, seeds, buttons, directory)
@@ -53,7 +53,7 @@ def experiment_laser(
     from eventlog.experiments.run import check_seeds, output_directory
     from eventlog.runtime.scenarios import ALL_OBJECTS
 
-    check_seeds(seeds)
+    check_seeds(seeds, seed)
     _check_scenario("laser", seed, {"users": users, "objects": objects})
     tail = f"u{users}" + ("" if objects == ALL_OBJECTS else f"-{objects}")
     directory = output_directory(output, _default_directory("laser", seed, seeds, tail), force=force)

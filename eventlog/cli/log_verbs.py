@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import glob
 import json
 import signal
 import threading
@@ -96,6 +97,10 @@ def record(
     check_output(output, force=force)
     for path in ([plan.path(output, 0)] if plan.numbered else []):
         check_output(path, force=force)
+    earlier = sorted(output.parent.glob(f"{glob.escape(output.stem)}_[0-9]*{output.suffix}")) if plan.numbered else []
+    if earlier and not force:
+        raise EventlogError(f"{earlier[0]}: already exists, a file an earlier split recording made (use --force to "
+                            "overwrite, or another output)")
     zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
     keyexprs = [check_keyexpr(k) for k in keyexprs or [KEY_ROOT]]
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
@@ -114,9 +119,9 @@ def record(
     if start_time is not None:
         raise EventlogError("--start-time needs --scenario (a recording of the bus keeps its publishers' stamps)")
     stop = stop_after(duration)
-    session = zenoh_args.open(listens=True)
+    session = zenoh_args.open(listens=True, connect_timeout_s=CONNECT_TIMEOUT_S)
     recorder = Recorder(session, output, keyexprs, on_stop=stop.set, wanted=wanted, plan=plan,
-                        start_paused=start_paused)
+                        start_paused=start_paused, overwrite=force)
     if plan.snapshot_s is not None:
         signal.signal(signal.SIGQUIT, lambda *_: threading.Thread(target=_snapshot, args=(recorder,)).start())
     where = f"the last {plan.snapshot_s:g} s in memory, written to {plan.path(output, 0)}... on Ctrl-\\" \

@@ -15,7 +15,7 @@ from eventlog.files.reader import LogReader
 from eventlog.runtime.consumer_specs import specs_for
 from eventlog.runtime.recording import SessionReport
 from eventlog.runtime.replay import replay_file
-from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
+from eventlog.runtime.scenarios import MAX_SEED, ScenarioArgs, record_scenario
 from schemas import Event
 
 
@@ -49,16 +49,18 @@ MAX_SEEDS = 100
 """Most scenario seeds one experiment command runs."""
 
 
-def check_seeds(seeds: int) -> None:
-    """A seed count an experiment command runs, or a one-line error."""
+def check_seeds(seeds: int, seed: int = 0) -> None:
+    """A seed count an experiment command runs from ``seed``, or a one-line error (before any seed runs)."""
     if not 1 <= seeds <= MAX_SEEDS:
         raise EventlogError(f"--seeds must be between 1 and {MAX_SEEDS}, not {seeds}")
+    if not 0 <= seed <= MAX_SEED - seeds + 1:
+        raise EventlogError(f"--seed {seed} with --seeds {seeds}: the seeds run must lie from 0 to 2^63-1")
 
 
 def seed_directories(seed: int, seeds: int, directory: Path) -> list[tuple[int, Path]]:
     """The scenario seeds ``seed`` .. ``seed + seeds - 1`` and where each run goes: ``directory`` itself
     for one seed, ``directory/seed-S`` (created) for several."""
-    check_seeds(seeds)
+    check_seeds(seeds, seed)
     if seeds == 1:
         return [(seed, directory)]
     pairs = [(seed + k, directory / f"seed-{seed + k}") for k in range(seeds)]

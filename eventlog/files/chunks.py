@@ -34,7 +34,7 @@ _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = (int(o) for o in (Opcode.SCHEM
 """mcap's opcodes as plain ints for the per-record loop."""
 _zstd = per_thread(zstandard.ZstdDecompressor)
 DEFAULT_CHUNK_LIMIT_MB = 512
-_limit = {"bytes": DEFAULT_CHUNK_LIMIT_MB << 20}
+_limit: dict[str, float] = {"bytes": DEFAULT_CHUNK_LIMIT_MB << 20, "mb": DEFAULT_CHUNK_LIMIT_MB}
 
 MESSAGE_BYTES = 256
 """What one message split out of a chunk holds in Python objects beside its data: the tuple (80 B), three
@@ -48,20 +48,29 @@ class ChunkError(ValueError):
     """A chunk that cannot be read: bad CRC, unknown compression, or broken records."""
 
 
+class ChunkOverLimit(ChunkError):
+    """A chunk declaring more uncompressed bytes than ``--max-chunk-mb`` allows: not read, whether whole or not."""
+
+
 def set_chunk_limit(megabytes: float) -> None:
     """The most bytes one chunk may declare uncompressed (``eventlog --max-chunk-mb``)."""
-    _limit["bytes"] = int(megabytes * (1 << 20))
+    _limit.update(bytes=int(megabytes * (1 << 20)), mb=megabytes)
 
 
 def chunk_limit() -> int:
-    return _limit["bytes"]
+    return int(_limit["bytes"])
+
+
+def chunk_limit_mb() -> float:
+    """The limit as it was given, in MB."""
+    return _limit["mb"]
 
 
 def decompress(compression: str, data: bytes, size: int, where: str) -> bytes:
     """A chunk's ``data`` uncompressed; refused when it declares over the limit or holds more than ``size``."""
     if size > chunk_limit():
-        raise ChunkError(f"{where} declares {size} bytes uncompressed, over the limit of {chunk_limit() >> 20} MB "
-                         "(eventlog --max-chunk-mb raises it)")
+        raise ChunkOverLimit(f"{where} declares {size} bytes uncompressed, over the limit of "
+                             f"{chunk_limit_mb():g} MB (eventlog --max-chunk-mb raises it)")
     try:
         if compression == "zstd":
             with _zstd().stream_reader(data, read_across_frames=True) as stream:

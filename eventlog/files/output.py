@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from eventlog.errors import EventlogError
@@ -47,10 +47,17 @@ def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str 
         raise EventlogError(f"{path}: is a directory")
     if path.exists() and not path.is_file():
         raise EventlogError(f"{path}: is not a regular file (a device, FIFO or socket): give a file to write")
-    if not path.parent.exists():
-        raise EventlogError(f"{path.parent}: no such directory")
-    if not os.access(path.parent, os.W_OK):
-        raise EventlogError(f"{path.parent}: not writable")
+    if not path.parent.is_dir():
+        raise EventlogError(f"{path.parent}: {'not a directory' if path.parent.exists() else 'no such directory'}")
+    probe = path.with_name(f".{path.name}.probe")
+    try:  # os.access says yes to root everywhere, also in /proc: a file made and removed says what a write will meet
+        with open(probe, "xb"):
+            pass
+        probe.unlink()
+    except FileExistsError:
+        pass  # a probe left by a killed run: the folder takes files
+    except OSError as e:
+        raise EventlogError(f"{path.parent}: cannot write there ({e.strerror or e})") from None
     return path
 
 
@@ -64,5 +71,6 @@ def atomic_output(path: str | Path, *, force: bool = False, inputs: Iterable[str
         yield tmp
         os.replace(tmp, path)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with suppress(OSError):
+            tmp.unlink(missing_ok=True)
         raise

@@ -23,7 +23,7 @@ from mcap.stream_reader import StreamReader
 from mcap.summary import Summary
 
 from eventlog.errors import EventlogError, warn
-from eventlog.files.chunks import ChunkError, check_crc, chunk_records, decompress, split_records
+from eventlog.files.chunks import ChunkError, ChunkOverLimit, check_crc, chunk_records, decompress, split_records
 from eventlog.files.codec import decodable, decode
 from eventlog.files.handles import ThreadHandles
 from eventlog.files.layout import (
@@ -92,6 +92,8 @@ class LogContents:
     skipped_chunks: int = 0
     """Damaged chunks a partial read of the messages skipped."""
     skipped_bytes: int = 0
+    over_limit: int = 0
+    """Of the skipped chunks, those refused for declaring more than ``--max-chunk-mb`` (maybe whole)."""
     """Bytes of the data section a partial read of the messages could not use (damaged chunks and stretches)."""
     orphans: int = 0
     """Messages of whole chunks a partial read dropped: their channel was defined only in a damaged part."""
@@ -414,6 +416,7 @@ class LogReader:
         contents.cut = first or contents.cut
         contents.skipped_chunks += chunks
         contents.skipped_bytes += length
+        contents.over_limit += isinstance(error, ChunkOverLimit)
 
     def _message(self, schema: Schema | None, channel: Channel, log_time: int, sequence: int, publish_time: int,
                  data: bytes, raw: bool) -> LogMessage:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from mcap.records import Channel, Schema
 
+from eventlog.files.chunks import chunk_limit_mb
 from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogReader
 from eventlog.files.writer import LogWriter
@@ -38,6 +39,8 @@ class Recovered:
     """Messages of whole chunks left out: their channel was defined only in a damaged part (topic unknown)."""
     adopted: tuple[str, ...] = ()
     """Topics known only from a damaged summary's record, their defining chunk being damaged."""
+    over_limit: int = 0
+    """Of the skipped chunks, those that declare more than ``--max-chunk-mb`` (not read: whole or not)."""
 
     def summary(self, output: str | Path) -> str:
         """The one line ``eventlog recover`` prints."""
@@ -45,8 +48,10 @@ class Recovered:
                 f"{self.attachments} attachments into {output}")
         if not self.cut:
             return line + " (input was whole)"
-        skipped = [f"{self.skipped_chunks} damaged chunk{'s' * (self.skipped_chunks != 1)}"] \
-            if self.skipped_chunks else []
+        damaged = self.skipped_chunks - self.over_limit
+        skipped = [f"{damaged} damaged chunk{'s' * (damaged != 1)}"] if damaged else []
+        skipped += [f"{self.over_limit} chunk{'s' * (self.over_limit != 1)} over the limit of {chunk_limit_mb():g} "
+                    "MB uncompressed, whole or not (eventlog --max-chunk-mb raises it)"] if self.over_limit else []
         skipped += [f"{self.skipped_bytes} bytes"] if self.skipped_bytes else []
         skipped += [f"{self.lost} messages lost"] if self.lost else []
         skipped += [f"{self.orphans} messages whose channel only a damaged chunk defined"] if self.orphans else []
@@ -86,4 +91,4 @@ def recover(source: str | Path, output: str | Path, *, force: bool = False) -> R
         lost = None if statistics is None else statistics.message_count - count
     return Recovered(count, len(topics), len(contents.metadata), len(contents.attachments), cut,
                      contents.skipped_chunks, contents.skipped_bytes, lost, contents.orphans,
-                     tuple(sorted(contents.adopted)))
+                     tuple(sorted(contents.adopted)), contents.over_limit)

@@ -100,8 +100,22 @@ def filesystem(url: str):  # noqa: ANN201  (fsspec has no type hints)
 
     try:
         return fsspec.core.url_to_fs(url)
-    except (ValueError, ImportError) as e:
+    except (ValueError, ImportError, OSError) as e:  # OSError: an archive URL (zip://, tar://) with no archive
         raise EventlogError(f"{url}: cannot open: {e}") from None
+
+
+_process_local = {"refused": False}
+
+
+def refuse_process_local_outputs() -> None:
+    """From now on an output in ``memory://`` is refused: the command line's process ends, and its memory with it."""
+    _process_local["refused"] = True
+
+
+def _writable_where(target: str | Path) -> None:
+    if _process_local["refused"] and str(target).startswith("memory://"):
+        raise EventlogError(f"{target}: memory:// lives in this process only, so what it wrote there would be "
+                            "gone when it exits: give a file or a remote URL")
 
 
 @contextmanager
@@ -127,6 +141,7 @@ def local_input(source: str | Path) -> Iterator[Path]:
 def local_output(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     """A local path to write ``target`` at: itself (or the file a ``file://`` URL names), or a temporary file
     uploaded to a remote URL once written whole; a URL's folder is made if missing."""
+    _writable_where(target)
     local = local_path(target)
     if local is not None:
         try:
@@ -151,6 +166,7 @@ def local_folder(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     """A local folder to write the files of ``target`` in: itself (or the folder a ``file://`` URL names), or a
     temporary one uploaded to a remote URL (file by file, keeping the layout) once everything in it is written;
     existing files need ``force``."""
+    _writable_where(target)
     local = local_path(target)
     if local is not None:
         yield local

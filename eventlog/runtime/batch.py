@@ -39,7 +39,8 @@ RETRIES = 2
 """Further tries of a failed task before it is reported as failed."""
 
 CONNECT_TIMEOUT_S = 10.0
-_ADDRESS = re.compile(r"^(tcp|tls|ws|wss|inproc)://[^\s/]+(:\d{1,5})?$|^[A-Za-z0-9_.-]+:\d{1,5}$")
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss)://(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(?::(?P<port>\d{1,5}))?"
+                      r"|inproc://\S+|[A-Za-z0-9_.-]+:(?P<bare>\d{1,5}))$")
 
 
 @dataclass(frozen=True)
@@ -77,8 +78,11 @@ def run_task(task: ReplayTask) -> ReplayResult:
 
 def check_address(address: str) -> str:
     """A Dask scheduler address (``tcp://host:8786``, ``host:8786``), or a one-line error."""
-    if not _ADDRESS.match(address):
-        raise EventlogError(f"--cluster {address!r}: expected a scheduler address such as tcp://host:8786")
+    match = _ADDRESS.match(address)
+    port = match and (match["port"] or match["bare"])
+    if not match or (port and not 0 < int(port) < 65536):
+        raise EventlogError(f"--cluster {address!r}: expected a scheduler address such as tcp://host:8786 "
+                            "(a port from 1 to 65535)")
     return address
 
 

@@ -147,7 +147,11 @@ def _read_param_file(consumer: str, param: str, value: object) -> bytes:
     candidates = [path] if path.is_absolute() else [Path.cwd() / path, PROJECT_ROOT / path]
     for candidate in candidates:
         if candidate.is_file():
-            return candidate.read_bytes()
+            try:
+                return candidate.read_bytes()
+            except OSError as e:
+                raise EventlogError(f"consumer {consumer}: {param} file {value}: cannot read: {e.strerror or e}") \
+                    from None
     raise EventlogError(f"consumer {consumer}: {param} file {value} not found")
 
 

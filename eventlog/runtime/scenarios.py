@@ -50,6 +50,9 @@ LATEST_START = datetime(2200, 1, 1, tzinfo=UTC)
 """Stamps stay well inside int64 nanoseconds (up to 2262), which viewers' timelines use."""
 
 
+MAX_SEED = 2**63 - 1
+"""The largest scenario seed (numpy's streams take any, files and tables int64)."""
+
 @dataclass(frozen=True)
 class ScenarioArgs:
     """What a scenario run is made from; recorded whole in the file's ``session`` metadata."""
@@ -87,7 +90,7 @@ class ScenarioArgs:
             raise EventlogError(f"unknown scenario {self.scenario!r} (known: {', '.join(SCENARIOS)})")
         if self.trials < 1:
             raise EventlogError(f"--trials must be at least 1, not {self.trials}")
-        if self.seed < 0 or self.seed >= 2**63:
+        if not 0 <= self.seed <= MAX_SEED:
             raise EventlogError(f"--seed must be an integer from 0 to 2^63-1, not {self.seed}")
         if self.scenario == "teach" and self.buttons not in (1, 2):
             raise EventlogError(f"--buttons must be 1 or 2, not {self.buttons}")
