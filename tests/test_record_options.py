@@ -139,7 +139,8 @@ def test_start_paused_records_nothing_until_resumed_over_zenoh(bus, tmp_path: Pa
 
 
 @pytest.mark.parametrize("args, error", [
-    (["--max-bytes", "100"], "--max-bytes must be at least one chunk"),
+    (["--max-bytes", "100"], "--max-bytes must be from one chunk"),
+    (["--max-bytes", str(2**63)], "to 2^63-1"),
     (["--compression", "gzip"], "--compression must be one of zstd, lz4, none"),
     (["--chunk-bytes", "0"], "--chunk-bytes must be from 1024"),
     (["--max-duration", "nan"], "--max-duration must be a number of seconds > 0"),

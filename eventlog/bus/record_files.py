@@ -36,7 +36,7 @@ class FilePlan:
         if not MIN_CHUNK_BYTES <= self.chunk_bytes <= 2**31:
             raise EventlogError(f"--chunk-bytes must be from {MIN_CHUNK_BYTES} to 2^31, not {self.chunk_bytes}")
         if self.max_bytes is not None and not self.chunk_bytes <= self.max_bytes < 2**63:
-            raise EventlogError(f"--max-bytes must be at least one chunk (--chunk-bytes {self.chunk_bytes}), "
+            raise EventlogError(f"--max-bytes must be from one chunk (--chunk-bytes {self.chunk_bytes}) to 2^63-1, "
                                 f"not {self.max_bytes}")
         for name, value in (("--max-duration", self.max_duration_s), ("--snapshot", self.snapshot_s)):
             if value is not None and not (math.isfinite(value) and 0 < value <= 1e9):

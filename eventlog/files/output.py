@@ -39,12 +39,14 @@ def refuse_inputs(output: str | Path, inputs: Iterable[str | Path]) -> None:
 def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str | Path] = ()) -> Path:
     """Refuse an output that is one of ``inputs``, an existing one (unless ``force``) or one whose folder is
     missing, with a one-line error; a ``file://`` URL is checked as its local path, which is returned."""
+    if not str(path):
+        raise EventlogError("an output path is empty")
     refuse_inputs(path, inputs)
     path = local_path(path) or Path(path)
-    if path.exists() and not force:
-        raise EventlogError(f"{path}: already exists (use --force to overwrite)")
     if path.is_dir():
         raise EventlogError(f"{path}: is a directory")
+    if path.exists() and not force:
+        raise EventlogError(f"{path}: already exists (use --force to overwrite)")
     if path.exists() and not path.is_file():
         raise EventlogError(f"{path}: is not a regular file (a device, FIFO or socket): give a file to write")
     if not path.parent.is_dir():
