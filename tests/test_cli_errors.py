@@ -226,3 +226,10 @@ def test_experiment_seeds_past_the_range_and_a_bench_soak_of_nan_are_refused_bef
     assert not (tmp_path / "exp").exists()
     assert cli("bench", "all", "--soak-minutes", "nan").one_line_error() == \
         "eventlog: --soak-minutes must be a finite number, not nan"
+
+
+@pytest.mark.parametrize("verb", ["view", "train finddd", "merge"])
+def test_a_file_given_twice_is_refused_where_it_would_count_twice(cli, inputs, tmp_path, verb) -> None:
+    command, *sub = verb.split()
+    error = cli(command, *sub, inputs["good"], inputs["good"], "-o", tmp_path / "out").one_line_error()
+    assert error.startswith(f"eventlog: {inputs['good']}: given twice; "), error

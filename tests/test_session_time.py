@@ -124,7 +124,12 @@ def test_a_bad_start_time_is_refused_in_one_line(cli, tmp_path: Path, value: str
 def test_a_start_time_without_a_scenario_is_refused(cli, tmp_path: Path) -> None:
     result = cli("record", "--start-time", START, "-o", tmp_path / "x.mcap", "--duration", "0.1")
     assert result.one_line_error() == ("eventlog: --start-time needs --scenario (a recording of the bus keeps "
-                                       "its publishers' stamps)")
+                                       "its publishers' stamps and rates)")
+    result = cli("record", "--seed", "5", "--trials", "2", "-o", tmp_path / "x.mcap", "--duration", "0.1")
+    assert result.one_line_error() == ("eventlog: --seed, --trials needs --scenario (a recording of the bus keeps "
+                                       "its publishers' stamps and rates)")
+    result = cli("record", "--scenario", "teach", "--trials", "1", "foo/**", "-o", tmp_path / "x.mcap")
+    assert "it does not take key expressions, --duration" in result.one_line_error()
 
 
 def test_info_shows_when_the_session_started(recorded: Path, cli) -> None:

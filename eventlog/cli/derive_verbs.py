@@ -101,7 +101,11 @@ def sweep(
         raise EventlogError("several inputs share a file name; sweep them separately")
     if output.exists() and not output.is_dir():
         raise EventlogError(f"{output}: -o must be a directory")
-    points = grid_points([parse_grid(g) for g in grid])
+    lines = [parse_grid(g) for g in grid]
+    both = sorted({line.key for line in lines} & {s.partition("=")[0].strip() for s in settings or []})
+    if both:
+        raise EventlogError(f"--set {both[0]} and --grid {both[0]}: the grid would override the setting; give one")
+    points = grid_points(lines)
     tasks = []
     for point in points:
         specs = _specs(topics, consumers, [*(settings or []), *point])
@@ -264,6 +268,9 @@ def view(
                                 "go with --live")
         if not files:
             raise EventlogError("give the files to view, or --live to watch the bus")
+        from eventlog.files.output import refuse_repeats
+
+        refuse_repeats(files, "viewing it twice would draw every event twice")
         command.view(files, output, topics, spawn=spawn, force=force)
         return
     if files:

@@ -9,6 +9,7 @@ import typer
 
 from eventlog.cli.console import err, out
 from eventlog.cli.options import CommandGroup, app, within
+from schemas.conventions.rng import MAX_SEED
 
 train_app = typer.Typer(cls=CommandGroup, help="Train the models the consumers take as files.")
 app.add_typer(train_app, name="train")
@@ -92,7 +93,6 @@ def demo(
 MAX_TRAIN_PIXELS = 1_000_000
 MAX_LABEL_MM = 1000.0
 """Label heights and offsets beyond a metre lie outside any shirt's collar box."""
-MAX_SEED = 2**63 - 1
 
 
 @train_app.command("finddd")
@@ -108,7 +108,9 @@ def train_finddd_command(
 ) -> None:
     """Fit the FINDDD lapel model (logistic regression) on labelled recordings."""
     from eventlog.experiments.train import train_finddd
+    from eventlog.files.output import refuse_repeats
 
+    refuse_repeats(recordings, "training on it twice would count its trials twice")
     within("--pixels", pixels, 2, MAX_TRAIN_PIXELS, limit="a memory limit: pixels per trial")
     within("--raise-mm", raise_mm, 0.0, MAX_LABEL_MM, unit=" mm")
     within("--front-mm", front_mm, -MAX_LABEL_MM, MAX_LABEL_MM, unit=" mm")

@@ -9,7 +9,6 @@ import typer
 
 from eventlog.cli.console import out
 from eventlog.cli.options import MAX_DURATION_S, app, within
-from eventlog.errors import EventlogError
 from eventlog.files.storage import local_file
 from eventlog.files.writer import CHUNK_BYTES
 
@@ -56,13 +55,9 @@ def merge(
     force: Force = False,
 ) -> None:
     """Merge logs into one: messages interleaved in log-time order, identical schemas stored once."""
-    from eventlog.files.output import is_same_file
+    from eventlog.files.output import refuse_repeats
 
-    for i, file in enumerate(files):
-        twice = next((f for f in files[:i] if is_same_file(f, file)), None)
-        if twice is not None:
-            same = "" if str(twice) == str(file) else f" (as {twice}, the same file)"
-            raise EventlogError(f"{file}: given twice{same}; merging it would duplicate every message")
+    refuse_repeats(files, "merging it would duplicate every message")
     _rewrite(files, output, compression, chunk_bytes, force)
 
 

@@ -102,6 +102,7 @@ def record(
         raise EventlogError(f"{earlier[0]}: already exists, a file an earlier split recording made (use --force to "
                             "overwrite, or another output)")
     zenoh_args = session_args(listen, connect, mode, config, multicast_scouting)
+    keys_given = bool(keyexprs)
     keyexprs = [check_keyexpr(k) for k in keyexprs or [KEY_ROOT]]
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # past RLIMIT_FSIZE a write fails (EFBIG) instead of killing us
     if scenario is not None:
@@ -110,14 +111,19 @@ def record(
         given = {"trials": trials, "buttons": buttons, "users": users, "objects": objects,
                  "full_rate": full_rate or None}
         start_ns = None if start_time is None else parse_start_time(start_time)
-        if wanted or plan != FilePlan() or start_paused:
-            raise EventlogError("--scenario records every topic into one file: it does not take --regex, --exclude, "
-                                "--compression, --chunk-bytes, --max-bytes, --max-duration, --snapshot or "
-                                "--start-paused")
+        if wanted or plan != FilePlan() or start_paused or keys_given or duration is not None:
+            raise EventlogError("--scenario records every topic of its trials into one file: it does not take key "
+                                "expressions, --duration, --regex, --exclude, --compression, --chunk-bytes, "
+                                "--max-bytes, --max-duration, --snapshot or --start-paused")
         record_scenario(ScenarioArgs.from_options(scenario, seed, given, start_ns), output, realtime, zenoh_args)
         return
-    if start_time is not None:
-        raise EventlogError("--start-time needs --scenario (a recording of the bus keeps its publishers' stamps)")
+    scenario_only = {"--start-time": start_time is not None, "--seed": seed != 0, "--realtime": realtime,
+                     "--full-rate": full_rate, "--trials": trials is not None, "--buttons": buttons is not None,
+                     "--users": users is not None, "--objects": objects is not None}
+    misplaced = [name for name, set_ in scenario_only.items() if set_]
+    if misplaced:
+        raise EventlogError(f"{', '.join(misplaced)} needs --scenario (a recording of the bus keeps its publishers' "
+                            "stamps and rates)")
     stop = stop_after(duration)
     session = zenoh_args.open(listens=True, connect_timeout_s=CONNECT_TIMEOUT_S)
     recorder = Recorder(session, output, keyexprs, on_stop=stop.set, wanted=wanted, plan=plan,

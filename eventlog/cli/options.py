@@ -150,6 +150,9 @@ def consumer_names(text: str | None) -> list[str] | None:
     names = [n.strip() for n in text.split(",")]
     if not all(names):
         raise EventlogError(f"--consumers {text!r} has an empty consumer name (leave the option out for all)")
+    twice = next((n for i, n in enumerate(names) if n in names[:i]), None)
+    if twice is not None:
+        raise EventlogError(f"--consumers {text!r} names {twice} twice")
     return names
 
 

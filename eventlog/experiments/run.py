@@ -15,8 +15,9 @@ from eventlog.files.reader import LogReader
 from eventlog.runtime.consumer_specs import specs_for
 from eventlog.runtime.recording import SessionReport
 from eventlog.runtime.replay import replay_file
-from eventlog.runtime.scenarios import MAX_SEED, ScenarioArgs, record_scenario
+from eventlog.runtime.scenarios import ScenarioArgs, record_scenario
 from schemas import Event
+from schemas.conventions.rng import MAX_SEED
 
 
 @dataclass(frozen=True)

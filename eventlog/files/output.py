@@ -8,7 +8,7 @@ URL is the local file it names; two remote URLs are the same when they name one 
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
@@ -34,6 +34,16 @@ def refuse_inputs(output: str | Path, inputs: Iterable[str | Path]) -> None:
         if is_same_file(source, output):
             same = "" if str(source) == str(output) else f" ({source}, the same file)"
             raise EventlogError(f"{output}: is also an input{same}; give another output")
+
+
+def refuse_repeats(files: Sequence[str | Path], why: str) -> None:
+    """A one-line error when a file is given twice (by its path, a link or a ``file://`` URL): ``why`` says what
+    that would do."""
+    for i, file in enumerate(files):
+        twice = next((f for f in files[:i] if is_same_file(f, file)), None)
+        if twice is not None:
+            same = "" if str(twice) == str(file) else f" (as {twice}, the same file)"
+            raise EventlogError(f"{file}: given twice{same}; {why}")
 
 
 def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str | Path] = ()) -> Path:

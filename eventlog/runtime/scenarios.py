@@ -33,6 +33,7 @@ from producers.scenes.objects import OBJECTS
 from producers.sync import RobotSync
 from schemas import Event, GraspPoint, TrialStart, topics
 from schemas.conventions.clock import iso_utc, utc_ns
+from schemas.conventions.rng import MAX_SEED
 
 SCENARIOS = ("teach", "laser")
 MAX_SIMULATED = 10_000
@@ -49,9 +50,6 @@ _ADDED_LATER: dict[str, object] = {"full_rate": False, "objects": ALL_OBJECTS}
 LATEST_START = datetime(2200, 1, 1, tzinfo=UTC)
 """Stamps stay well inside int64 nanoseconds (up to 2262), which viewers' timelines use."""
 
-
-MAX_SEED = 2**63 - 1
-"""The largest scenario seed (numpy's streams take any, files and tables int64)."""
 
 @dataclass(frozen=True)
 class ScenarioArgs:

@@ -6,6 +6,8 @@ import numpy as np
 
 WORD = 2 ** 64
 """Seeds and keys are taken modulo this (numpy's seed words are unsigned)."""
+MAX_SEED = 2**63 - 1
+"""The largest seed a command takes (an int64, as files and tables hold it)."""
 
 
 def seeded_rng(seed: int, *keys: int) -> np.random.Generator:
