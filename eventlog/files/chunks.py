@@ -34,7 +34,7 @@ _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = (int(o) for o in (Opcode.SCHEM
 """mcap's opcodes as plain ints for the per-record loop."""
 _zstd = per_thread(zstandard.ZstdDecompressor)
 DEFAULT_CHUNK_LIMIT_MB = 512
-_limit: dict[str, float] = {"bytes": DEFAULT_CHUNK_LIMIT_MB << 20, "mb": DEFAULT_CHUNK_LIMIT_MB}
+_limit_mb = {"mb": float(DEFAULT_CHUNK_LIMIT_MB)}
 
 MESSAGE_BYTES = 256
 """What one message split out of a chunk holds in Python objects beside its data: the tuple (80 B), three
@@ -54,16 +54,17 @@ class ChunkOverLimit(ChunkError):
 
 def set_chunk_limit(megabytes: float) -> None:
     """The most bytes one chunk may declare uncompressed (``eventlog --max-chunk-mb``)."""
-    _limit.update(bytes=int(megabytes * (1 << 20)), mb=megabytes)
+    _limit_mb["mb"] = megabytes
 
 
 def chunk_limit() -> int:
-    return int(_limit["bytes"])
+    """The limit in bytes."""
+    return int(_limit_mb["mb"] * (1 << 20))
 
 
 def chunk_limit_mb() -> float:
     """The limit as it was given, in MB."""
-    return _limit["mb"]
+    return _limit_mb["mb"]
 
 
 def decompress(compression: str, data: bytes, size: int, where: str) -> bytes:

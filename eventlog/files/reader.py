@@ -92,9 +92,9 @@ class LogContents:
     skipped_chunks: int = 0
     """Damaged chunks a partial read of the messages skipped."""
     skipped_bytes: int = 0
+    """Bytes of the data section a partial read of the messages could not use (damaged chunks and stretches)."""
     over_limit: int = 0
     """Of the skipped chunks, those refused for declaring more than ``--max-chunk-mb`` (maybe whole)."""
-    """Bytes of the data section a partial read of the messages could not use (damaged chunks and stretches)."""
     orphans: int = 0
     """Messages of whole chunks a partial read dropped: their channel was defined only in a damaged part."""
     adopted: set[str] = field(default_factory=set)

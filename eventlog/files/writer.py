@@ -178,13 +178,14 @@ class LogWriter:
         except ValueError as e:
             raise EventlogError(f"{topic}: {e}") from None
         header = event.header
+        publish = header.stamp_ns if publish_time is None else publish_time
         _check_time(f"{topic}: header stamp_ns", header.stamp_ns)
+        _check_time(f"{topic}: publish time", publish)
         if header.seq < 0 or (encoding != JSON and header.seq > protobuf.MAX_SEQ):
             raise EventlogError(f"{topic}: seq {header.seq} does not fit the MCAP sequence that carries it "
                                 f"(0 to {protobuf.MAX_SEQ})")
-        channel = self.channel(topic, schema, message_encoding=message_encoding)
-        self.write_bytes(channel, data, header.stamp_ns,
-                         header.stamp_ns if publish_time is None else publish_time, header.seq)
+        self._add(self.channel(topic, schema, message_encoding=message_encoding), data, header.stamp_ns, publish,
+                  header.seq)
 
     @_open_and_locked
     def write_bytes(self, channel_id: int, data: bytes, log_time: int, publish_time: int, sequence: int) -> None:
@@ -193,6 +194,10 @@ class LogWriter:
         if not isinstance(data, (bytes, bytearray, memoryview)) or not isinstance(sequence, int):
             raise EventlogError(f"a message is bytes with a whole-number sequence, not {type(data).__name__} and "
                                 f"{sequence!r}")
+        self._add(channel_id, data, log_time, publish_time, sequence)
+
+    def _add(self, channel_id: int, data: bytes, log_time: int, publish_time: int, sequence: int) -> None:
+        """``write_bytes`` of a message already checked."""
         if self._chunk_start_ns is None:
             self._chunk_start_ns = log_time
         elif abs(log_time - self._chunk_start_ns) >= CHUNK_SPAN_NS:
@@ -217,7 +222,7 @@ class LogWriter:
         self._check_messages(channels, log_times, publish_times)
         if self.size_limit is not None and self.size_bound(sum(map(len, datas)), len(datas)) > self.size_limit:
             for message in zip(channels, datas, log_times, publish_times, sequences):
-                self.write_bytes(*message)
+                self._add(*message)
             return
         done = 0
         while done < len(datas):
