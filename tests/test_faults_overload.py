@@ -5,7 +5,7 @@ can validate, compress and write them. The queue fills: drops are counted per to
 the file's ``recording`` metadata and shown by ``info``; every published sample is either
 recorded or counted as dropped; and the recorder's memory stays bounded: its Python objects
 (tracemalloc) within the queue bytes plus the chunks being filled and compressed and two payloads, its resident
-size (psutil) within twice the queue bytes plus 32 MiB of zenoh buffers and heap pages.
+size (psutil) within those, the queue bytes again and 32 MiB of zenoh buffers and heap pages.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 import psutil
 
 from eventlog.bus.session import free_endpoint
-from eventlog.files.compress import MAX_PENDING
+from eventlog.files.compress import PENDING_PER_THREAD, default_threads
 from eventlog.files.info import describe
 from eventlog.files.writer import CHUNK_BYTES
 from schemas import LaserSample, RawImage, topics
@@ -106,10 +106,12 @@ def test_flood_fills_the_bounded_queue_and_counts_drops(tmp_path: Path) -> None:
     frame_bytes = len(frames[0])
     # the queue; the chunk being filled and those compressing: their records and compressed data (each at most a
     # chunk and a payload); the payload being decoded and the one being copied in
-    live_bound = QUEUE_BYTES + (1 + 2 * MAX_PENDING) * (CHUNK_BYTES + frame_bytes) + 2 * frame_bytes
+    pending = PENDING_PER_THREAD * default_threads()
+    live_bound = QUEUE_BYTES + (1 + 2 * pending) * (CHUNK_BYTES + frame_bytes) + 2 * frame_bytes
+    resident_bound = live_bound + QUEUE_BYTES + RSS_SLACK  # and zenoh's copies of a queue's worth of samples
     growth = peak[0] - baseline
     print(f"\nflood of {FLOOD} x {frame_bytes / 1e6:.2f} MB: {depth['messages']} recorded, {depth['dropped']} dropped; "
           f"Python peak {report['traced_peak'] / 2**20:.1f} MiB (bound {live_bound / 2**20:.1f}); "
-          f"peak RSS growth {growth / 2**20:.1f} MiB (bound {(2 * QUEUE_BYTES + RSS_SLACK) / 2**20:.0f})")
+          f"peak RSS growth {growth / 2**20:.1f} MiB (bound {resident_bound / 2**20:.0f})")
     assert report["traced_peak"] <= live_bound
-    assert growth <= 2 * QUEUE_BYTES + RSS_SLACK
+    assert growth <= resident_bound

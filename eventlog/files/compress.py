@@ -52,9 +52,11 @@ COMPRESSORS: dict[str, Callable[[bytes | bytearray], bytes]] = {
 takes any buffer (the chunk's ``bytearray``, not copied) and returns bytes."""
 Taken = tuple[bytes | bytearray, bytes, int, T]
 """A chunk given back: its data, compressed data, CRC-32 of the data, and the caller's tag."""
-MAX_PENDING = 2
-"""Chunks a pool holds at most (each at most the chunk size uncompressed, plus its compressed copy): the
-writer's memory bound, and enough to keep two cores compressing."""
+PENDING_PER_THREAD = 2
+"""Chunks a pool holds at most for each of its threads (each chunk at most the chunk size uncompressed, plus its
+compressed copy): the writer's memory bound. Two a thread keep every core compressing while the writer waits for
+the oldest: with one a thread a core idles from the moment its chunk is done until the writer, blocked on the
+other, has filled the next (depth frames: 300 frames/s instead of 330-400 on two cores)."""
 
 
 def compress_and_check(compress: Callable[[bytes | bytearray], bytes], data: bytes | bytearray) -> tuple[bytes, int]:
@@ -71,7 +73,8 @@ class CompressionPool(Generic[T]):
     """Compresses chunk data and takes its CRC on ``threads`` worker threads; results (data, compressed data,
     CRC, tag) come back in submission order with the caller's ``tag`` (what it needs to write the chunk)."""
 
-    def __init__(self, threads: int, max_pending: int = MAX_PENDING):
+    def __init__(self, threads: int, max_pending: int | None = None):
+        max_pending = PENDING_PER_THREAD * threads if max_pending is None else max_pending
         if threads < 1 or max_pending < 1:
             raise ValueError(f"a compression pool needs threads >= 1 and max_pending >= 1, not {threads}, "
                              f"{max_pending}")
