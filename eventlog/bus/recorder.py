@@ -37,6 +37,7 @@ from eventlog.bus.record_metadata import (
     tail_gaps,
     topic_reserve,
 )
+from eventlog.bus.record_progress import ProgressReporter
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.bus.record_runs import run_end
 from eventlog.bus.record_write import MessageWriter
@@ -59,8 +60,6 @@ WAKE_SECONDS = FLUSH_SECONDS / 4
 GATHER_SECONDS = 0.001
 """How long the writer, woken from idle by a sample, lets more gather before it takes them (one batch, one
 progress report, instead of one a sample)."""
-PROGRESS_KEY = "_eventlog/recorder/progress"
-"""Where the recorder publishes how many samples it has taken off the bus (for flow control)."""
 SNAPSHOT_WAIT_S = 30.0
 MAX_CHANNELS = 4096
 """Topics a recording may create (MCAP channel ids are 16-bit); samples on more are refused and counted."""
@@ -133,7 +132,7 @@ class Recorder:
                                        queue_bytes)
         if self.plan.snapshot_s is None:
             self._open_file()
-        self._progress = session.declare_publisher(PROGRESS_KEY)
+        self._progress = ProgressReporter(session)
         self._control = control_queryable(session, self)
         self._thread = threading.Thread(target=self._write_loop, name="eventlog-recorder", daemon=True)
         self._thread.start()
@@ -420,7 +419,7 @@ class Recorder:
                     with self._lock:  # the batch counts against the bound until it is written
                         self._queued_bytes -= written
                     self._taken += taken
-                    self._progress.put(str(self._taken).encode())
+                    self._progress.report(self._taken)
                 if self._snapshot_wanted.is_set():
                     self._write_snapshot()
                 self._flush_if_due()
@@ -530,7 +529,7 @@ class Recorder:
             self._stopping = True
             self._ready.notify()
         self._thread.join()
-        self._progress.undeclare()
+        self._progress.close()
         if not self._finished:
             self._finish()
         if self.error:

@@ -25,7 +25,8 @@ from pathlib import Path
 import zenoh
 
 from consumers import ConsumerGraph
-from eventlog.bus.recorder import PROGRESS_KEY, Recorder, TopicStats
+from eventlog.bus.record_progress import PROGRESS_KEY
+from eventlog.bus.recorder import Recorder, TopicStats
 from eventlog.bus.samples import decoded, received
 from eventlog.bus.session import EventPublisher, ZenohArgs, free_endpoint, open_session
 from eventlog.errors import EventlogError
