@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from eventlog.bus.endpoints import check_endpoint
+from eventlog.bus.endpoints import check_endpoint, resolve_ip, url_host
+from eventlog.errors import EventlogError
 from tests.log_support import stream, write_log
 
 REC, OUT, NOT_A_MODEL = "<recording>", "<output>", "<not a model>"
@@ -55,6 +56,8 @@ CASES = [
     (["run", "--consumers", "laser.drag,"], "has an empty consumer name"),
     (["replay", REC, "-o", OUT, "-j", "100000"], "--jobs must be at most 64 (a resource limit"),
     (["replay", REC, "-o", OUT, "--jobs", "0"], "--jobs must be >= 1"),
+    (["replay", REC, "-o", ""], "the output is empty: give a results file"),
+    (["--user", "", "--password", "x", "record", "-o", OUT, "-d", "1"], "--user is empty"),
     (["sweep", REC, "--grid", "laser.drag.x=1,2", "-o", OUT, "-j", "1000"], "--jobs must be at most 64"),
     (["train"], "eventlog: train: missing command (one of: finddd); see eventlog train --help"),
     (["bench"], "bench: missing command (one of: record, replay,"),
@@ -124,3 +127,12 @@ def test_bare_eventlog_prints_its_help_and_exits_0(cli) -> None:
                                       "quic/10.0.0.2:7447?prio=1", "unixsock-stream//tmp/zenoh.sock"])
 def test_a_well_formed_endpoint_is_accepted(endpoint: str) -> None:
     check_endpoint("--listen", endpoint)
+
+
+def test_hosts_in_urls_and_binds() -> None:
+    assert [url_host(h) for h in ("::1", "[::1]", "127.0.0.1", "localhost")] == ["[::1]", "[::1]", "127.0.0.1",
+                                                                                 "localhost"]
+    assert resolve_ip("--serve-host", "localhost") in ("127.0.0.1", "::1")
+    assert resolve_ip("--serve-host", "[::1]") == "::1"
+    with pytest.raises(EventlogError, match="--serve-host no-such-host.invalid: not an address of a host"):
+        resolve_ip("--serve-host", "no-such-host.invalid")

@@ -126,6 +126,15 @@ def test_live_cli_writes_a_stream(cli: Callable[..., CliResult], bus: tuple[zeno
     assert "viewed 0 live messages" in result.flat and (tmp_path / "out.rrd").is_file()
 
 
+def test_live_cli_serves_on_a_host_name(cli: Callable[..., CliResult], bus: tuple[zenoh.Session, zenoh.Session],
+                                       endpoint: str) -> None:
+    """rerun's server binds an IP only: ``--serve-host localhost`` is resolved to one first."""
+    port = free_endpoint().rsplit(":", 1)[1]
+    result = cli("view", "--live", "--connect", endpoint, "--serve", "--serve-host", "localhost", "--serve-port", port,
+                 "--duration", "0.5").ok()
+    assert f":{port}/relay" in result.stderr and "viewed 0 live messages" in result.stdout
+
+
 @pytest.fixture
 def busy_port() -> int:
     with socket.socket() as s:
@@ -139,6 +148,7 @@ def busy_port() -> int:
     (["--connect-viewer", "http://nowhere"], "is not a viewer URL"),
     (["--serve", "--serve-port", "{busy}"], "--serve: cannot listen on 127.0.0.1:"),
     (["--serve-port", "0"], "--serve-port must be a port number"),
+    (["--serve", "--serve-host", "no-such-host.invalid"], "--serve-host no-such-host.invalid: not an address"),
     (["--duration", "nan"], "--duration must be a finite number"),
     (["--duration", "-1"], "--duration must be > 0"),
     (["--spawn"], "drop --spawn"),

@@ -71,3 +71,17 @@ def check_listen_address(endpoint: str) -> None:
             except OSError as e:
                 raise EventlogError(f"--listen {endpoint}: {address} is not an address of this machine "
                                     f"({e.strerror or e})") from None
+
+
+def url_host(host: str) -> str:
+    """``host`` as it goes into a URL: an IPv6 address in brackets (``ws://[::1]:8765``)."""
+    return f"[{host}]" if ":" in host and not host.startswith("[") else host
+
+
+def resolve_ip(option: str, host: str) -> str:
+    """The IP address a host name or address binds to (servers that take an IP only), or a one-line error."""
+    try:
+        return str(socket.getaddrinfo(host.strip("[]"), None, type=socket.SOCK_STREAM)[0][4][0])
+    except (socket.gaierror, UnicodeError) as e:
+        raise EventlogError(f"{option} {host}: not an address of a host ({getattr(e, 'strerror', None) or e})"
+                            ) from None

@@ -62,6 +62,9 @@ class Security:
             raise EventlogError("--mtls needs --tls-ca, --tls-cert and --tls-key")
         if (self.user is None) != (self.password is None):
             raise EventlogError("--user and --password go together")
+        for name, value in (("--user", self.user), ("--password", self.password)):
+            if value is not None and not value:
+                raise EventlogError(f"{name} is empty")
 
     def apply(self, config: zenoh.Config) -> None:
         """Write these settings into a zenoh config."""

@@ -141,6 +141,8 @@ def check_inputs_agree(paths: Sequence[str | Path]) -> tuple[set[str], int]:
 def output_paths(inputs: Sequence[str | Path], output: str | Path) -> list[str | Path]:
     """One input writes ``output``; several write ``<output>/<stem>.results.mcap`` each (``output`` a path or
     an fsspec URL of a folder)."""
+    if not str(output).strip():
+        raise EventlogError("the output is empty: give a results file, or a directory for several inputs")
     if is_url(output):
         if len(inputs) == 1 and not output.endswith("/"):
             return [output]

@@ -12,6 +12,7 @@ from urllib.parse import urlsplit
 
 import rerun as rr
 
+from eventlog.bus.endpoints import resolve_ip
 from eventlog.errors import EventlogError
 
 VIEWER_SCHEMES = ("rerun", "rerun+http", "rerun+https")
@@ -70,7 +71,8 @@ def connect_viewer(rec: rr.RecordingStream, url: str) -> None:
 
 def serve(rec: rr.RecordingStream, host: str, port: int) -> str:
     """Serve the stream over gRPC on ``host:port`` for viewers to connect to; the URL they connect with."""
+    ip = resolve_ip("--serve-host", host)
     try:
-        return rec.serve_relay(bind_ip=host, grpc_port=port)
+        return rec.serve_relay(bind_ip=ip, grpc_port=port)
     except RuntimeError as e:
         raise EventlogError(f"--serve: cannot listen on {host}:{port}: {e}") from None
