@@ -6,6 +6,6 @@ from . import (  # noqa: F401  (registers the laser and robot consumers)
     teach,  # noqa: F401  (registers the teach consumers)
 )
 from .base import CONSUMERS, Consumer, NoParams, Output
-from .graph import ConsumerGraph, GraphError
+from .graph import ConsumerFailed, ConsumerGraph, GraphError
 
-__all__ = ["CONSUMERS", "Consumer", "ConsumerGraph", "GraphError", "NoParams", "Output"]
+__all__ = ["CONSUMERS", "Consumer", "ConsumerFailed", "ConsumerGraph", "GraphError", "NoParams", "Output"]

@@ -19,6 +19,21 @@ class GraphError(ValueError):
         self.consumer = consumer
 
 
+class ConsumerFailed(Exception):
+    """A consumer raised while it took an event or finished (the cause is its error): the same events make it fail
+    the same way, so it is reported, never retried; ``consumer`` names it."""
+
+    def __init__(self, message: str, consumer: str = ""):
+        super().__init__(message)
+        self.consumer = consumer
+
+
+def _failed(consumer: Consumer, where: str, error: Exception) -> ConsumerFailed:
+    lines = str(error).strip().splitlines()
+    return ConsumerFailed(f"consumer {consumer.name} failed {where}: {type(error).__name__}"
+                          f"{': ' + lines[0] if lines else ''}", consumer.name)
+
+
 class ConsumerGraph:
     """Routes every event to the consumers that read its topic, and their outputs onwards.
 
@@ -55,7 +70,12 @@ class ConsumerGraph:
         """End the stream: each consumer in order finishes, and what it derives flows downstream."""
         derived: list[Output] = []
         for c in self.consumers:
-            outputs = _checked(c, c.finish())
+            try:
+                outputs = _checked(c, c.finish())
+            except (GraphError, ConsumerFailed):
+                raise
+            except Exception as e:
+                raise _failed(c, "when the stream ended", e) from e
             derived.extend(outputs)
             self._route(outputs, derived)
         return derived
@@ -63,7 +83,12 @@ class ConsumerGraph:
     def _route(self, pending: Iterable[Output], derived: list[Output]) -> None:
         for topic, event in pending:
             for c in self._readers.get(topic, ()):
-                outputs = _checked(c, c.on_event(topic, event))
+                try:
+                    outputs = _checked(c, c.on_event(topic, event))
+                except (GraphError, ConsumerFailed):
+                    raise
+                except Exception as e:
+                    raise _failed(c, f"on {topic} seq {event.header.seq}", e) from e
                 derived.extend(outputs)
                 self._route(outputs, derived)
 

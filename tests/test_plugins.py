@@ -40,6 +40,15 @@ class Rogue(Consumer):
 
     def on_event(self, topic, event):
         return [("badlab/elsewhere", event)]
+
+
+class Crash(Consumer):
+    name = "badlab.crash"
+    inputs = ("badlab/crash_in",)
+    outputs = {"badlab/crash_out": LaserSample}
+
+    def on_event(self, topic, event):
+        return [("badlab/crash_out", event)] if event.header.seq < 1 else [("badlab/crash_out", 1 / 0)]
 '''
 ENTRY_POINTS = '''[eventlog.schemas]
 clash = badlab.clash
@@ -100,6 +109,18 @@ def test_a_consumer_writing_an_undeclared_topic_is_a_one_line_error_naming_its_p
     assert result.returncode != 0 and "Traceback" not in result.stderr  # replay reports its failed tasks
     assert ("consumer badlab.rogue wrote LaserSample on undeclared topic badlab/elsewhere (plugin badlab 0.2)"
             in " ".join(result.stderr.split()))
+    assert not (tmp_path / "out.mcap").exists()
+
+
+def test_a_consumer_that_raises_fails_its_task_once_naming_the_consumer_event_and_plugin(site: Path,
+                                                                                        tmp_path: Path) -> None:
+    """The same events fail a consumer the same way: its task is reported at once, not tried again."""
+    samples = [LaserSample(header=Header(seq=i, stamp_ns=5 + i), pan_rad=0, tilt_rad=0, range_m=1) for i in range(3)]
+    recording = write_log(tmp_path / "in.mcap", [("badlab/crash_in", s) for s in samples])
+    result = _eventlog(site, tmp_path, "replay", recording, "-o", "out.mcap", "--consumers", "badlab.crash")
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert (f"eventlog: {recording} (replay) failed: consumer badlab.crash failed on badlab/crash_in seq 1: "
+            "ZeroDivisionError: division by zero (plugin badlab 0.2)") in " ".join(result.stderr.split())
     assert not (tmp_path / "out.mcap").exists()
 
 

@@ -158,7 +158,8 @@ def _run(tasks: list[ReplayTask], jobs: int, cluster: str | None, messages: int,
 def _fail_on(outcomes: list[TaskOutcome]) -> None:
     failed = [o for o in outcomes if not o.result]
     for o in failed:
-        err.print(f"eventlog: {o.task.input} ({o.task.label or 'replay'}) failed after {o.tries} tries: {o.error}")
+        tries = f" after {o.tries} tries" if o.tries > 1 else ""
+        err.print(f"eventlog: {o.task.input} ({o.task.label or 'replay'}) failed{tries}: {o.error}")
     if failed:
         raise typer.Exit(1)
 
@@ -302,6 +303,7 @@ def bridge(
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
 ) -> None:
     """Republish the live topics to Foxglove: a WebSocket server at ws://HOST:PORT with every topic's schema."""
+    from eventlog.bus.endpoints import url_host
     from eventlog.view.bridge import Bridge
 
     port_number("--port", port)
@@ -309,7 +311,8 @@ def bridge(
     session = watching_session(listen, connect, mode, config, multicast_scouting)
     try:
         server = Bridge(session, host, port, topics or None)
-        stats = server.serve(stop, lambda: err.print(f"Foxglove bridge on ws://{host}:{server.port} (Ctrl-C to stop)"))
+        stats = server.serve(stop, lambda: err.print(f"Foxglove bridge on ws://{url_host(host)}:{server.port} "
+                                                    "(Ctrl-C to stop)"))
     finally:
         session.close()
     out.print(f"republished {sum(stats.messages.values())} messages on {len(stats.messages)} topics")

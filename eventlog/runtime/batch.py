@@ -12,7 +12,8 @@ Each task writes one results file with the same bytes a local ``eventlog replay`
 runs BLAS on one thread, so a worker's core count cannot change a float). A failed task is
 tried again up to ``retries`` times and, if it still fails, reported; none is silently missing. Bad
 input (an ``EventlogError``, such as a payload that does not match its schema) is not retried: it
-ends the run with its one-line error.
+ends the run with its one-line error. Nor is a consumer that raised (``ConsumerFailed``): the same
+events fail it the same way, so its task is reported failed at once, naming the consumer and event.
 """
 
 from __future__ import annotations
@@ -26,10 +27,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ParamSpec, TypeVar
 
+from eventlog import plugins
 from eventlog.errors import EventlogError
 from eventlog.files.output import refuse_inputs
 from eventlog.files.storage import local_input, local_output
-from eventlog.runtime.consumer_specs import ConsumerSpec
+from eventlog.runtime.consumer_specs import ConsumerFailed, ConsumerSpec
 from eventlog.runtime.replay import ReplayResult, replay_file
 
 P = ParamSpec("P")
@@ -134,6 +136,8 @@ def run_tasks(tasks: Sequence[ReplayTask], pool: Executor, *, retries: int = RET
                 outcome = TaskOutcome(tasks[i], future.result(), "", tries[i])
             except EventlogError:
                 raise  # bad input fails the same way every time: a one-line error, not a retry
+            except ConsumerFailed as e:  # so does a consumer on the same events: reported, not tried again
+                outcome = TaskOutcome(tasks[i], None, f"{e}{plugins.origin_note(e.consumer)}", tries[i])
             except Exception as e:  # any other failure (a lost worker, a full disk) is tried again, then reported
                 if tries[i] <= retries:
                     tries[i] += 1

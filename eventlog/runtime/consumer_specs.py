@@ -15,6 +15,7 @@ from eventlog.quiet_import import import_silently
 import_silently("pybullet")  # the robot consumers load it; its build banner would garble output
 
 from consumers import CONSUMERS, Consumer, ConsumerGraph, GraphError  # noqa: E402
+from consumers import ConsumerFailed as ConsumerFailed  # noqa: E402  (for the batch runner, after the quiet import)
 from eventlog import plugins  # noqa: E402
 from eventlog.errors import EventlogError  # noqa: E402
 from eventlog.runtime.hashes import code_sha256, sha256_file  # noqa: E402
