@@ -54,6 +54,11 @@ class ConsumerGraph:
             for topic in c.inputs:
                 self._readers[topic].append(c)
         self.output_schemas = {t: s for c in self.consumers for t, s in c.outputs.items()}
+        self._writers = {t: c.name for t, c in writers.items()}
+
+    def writer_of(self, topic: str) -> str | None:
+        """The name of the consumer that writes ``topic`` (None: no consumer here does)."""
+        return self._writers.get(topic)
 
     @property
     def inputs(self) -> set[str]:

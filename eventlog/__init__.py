@@ -22,15 +22,15 @@ _EXPORTS = {
     "open": "eventlog.log", "Log": "eventlog.log", "TopicInfo": "eventlog.log", "Summary": "eventlog.log",
     "Writer": "eventlog.files.writer", "Publisher": "eventlog.publisher", "replay": "eventlog.runner",
     "run": "eventlog.runner", "EventlogError": "eventlog.errors", "Event": "schemas", "Header": "schemas",
-    "Consumer": "consumers", "export": "eventlog.files.export",
+    "Consumer": "consumers", "Output": "consumers", "export": "eventlog.files.export",
 }
 _ALIASES = {"Writer": "LogWriter"}
 
-__all__ = ["Consumer", "Event", "EventlogError", "Header", "Log", "Publisher", "Summary", "TopicInfo", "Writer",
-           "__version__", "export", "open", "replay", "run"]
+__all__ = ["Consumer", "Event", "EventlogError", "Header", "Log", "Output", "Publisher", "Summary", "TopicInfo",
+           "Writer", "__version__", "export", "open", "replay", "run"]
 
 if TYPE_CHECKING:
-    from consumers import Consumer
+    from consumers import Consumer, Output
     from eventlog.errors import EventlogError
     from eventlog.files.export import export
     from eventlog.files.writer import LogWriter as Writer

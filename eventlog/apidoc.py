@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import inspect
+from types import GenericAlias
 from typing import Any
 
 import eventlog
@@ -15,6 +16,10 @@ HEADER = """# API reference
 Everything `import eventlog` offers (its `__all__`); every other module is private. Generated from the
 docstrings by `python -m eventlog.apidoc > docs/api.md`.
 """
+
+
+ALIASES = {"Output": "`tuple[str, Event]`: what a consumer's ``on_event`` and ``finish`` yield, (topic, event)."}
+"""The documentation of the public type aliases (an alias has no docstring of its own)."""
 
 
 def _doc(obj: Any) -> str:
@@ -65,6 +70,9 @@ def render() -> str:
         obj = getattr(eventlog, name)
         if name == "__version__":
             parts.append(f"## `__version__`\n\n`{obj}`: the package version, recorded in every file's provenance.\n")
+            continue
+        if isinstance(obj, GenericAlias):
+            parts.append(f"## `eventlog.{name}` (type)\n\n{ALIASES[name]}\n")
             continue
         kind = "class" if inspect.isclass(obj) else "function"
         title = f"## `eventlog.{name}{_signature(obj)}` ({kind})"

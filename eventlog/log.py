@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from eventlog.errors import EventlogError
+from eventlog.files.codec import event_type
 from eventlog.files.reader import LogMessage, LogReader
 from schemas import MAX_STAMP_NS, Event
 
@@ -138,7 +139,10 @@ class Log:
                                 f"with ({', '.join(self._topics or ())})")
 
     def events(self, topics: Iterable[str] | str | None = None) -> Iterator[tuple[str, Event]]:
-        """(topic, event) for every message of a known schema (built-in or plugin) within the filters."""
+        """(topic, event) for every message of a known schema (built-in or plugin) within the filters; a topic
+        named in ``topics`` whose schema is not registered is refused (``messages()`` reads it as bytes)."""
+        for topic in [topics] if isinstance(topics, str) else topics or ():
+            self._typed(topic)
         for m in self.messages(topics):
             if isinstance(m.event, Event):
                 yield m.topic, m.event
@@ -161,11 +165,15 @@ class Log:
         """One field of a topic's events as a numpy array (``"range_m"``, ``"palm_position.x"``, ``"K"``)."""
         import numpy as np
 
-        values = [_field(event, field, topic) for _, event in self.events(self._one_topic(topic))]
-        if not values and self.topics[topic].messages:
-            raise EventlogError(f"{self.path}: {topic} has no typed events (schema {self.topics[topic].schema!r} "
-                                "is not a registered event type): read it with messages() or to_arrow()")
-        return np.asarray(values)
+        return np.asarray([_field(event, field, topic) for _, event in self.events(self._one_topic(topic))])
+
+    def _typed(self, topic: str) -> None:
+        """Refuse a topic with messages whose schema is not a registered event type."""
+        info = self.topics.get(topic)
+        if info is not None and info.messages and event_type(info.schema) is None:
+            raise EventlogError(f"{self.path}: {topic} has no typed events (schema {info.schema!r} is not a "
+                                "registered event type: is its plugin installed?): read it with messages() or "
+                                "to_arrow()")
 
     def images(self, topic: str) -> Iterator[tuple[int, numpy.ndarray]]:
         """(log_time, pixels) of every ``foxglove.RawImage`` on a topic, as numpy arrays of height x width."""

@@ -9,7 +9,7 @@ import zenoh
 
 from eventlog.bus.session import EventPublisher, open_peer_session
 from eventlog.errors import EventlogError
-from schemas import Event, Header
+from schemas import MAX_STAMP_NS, Event, Header
 
 MAX_WAIT_S = 86_400.0
 """The longest ``wait_for_subscriber`` takes: a day."""
@@ -61,13 +61,20 @@ class Publisher:
 
     def publish(self, event: Event) -> int:
         """Put one event; return the payload bytes sent. An event that does not fit its schema (a NaN, a field of
-        the wrong type) is refused, as the recorder would refuse it."""
+        the wrong type) or whose header is out of range is refused, as the recorder would refuse it; the sequence
+        number ``header()`` gave a refused event is given to the next, so the refusal counts as no loss."""
         if type(event) is not self.schema:
             raise EventlogError(f"{self.topic} carries {self.schema.__schema__}, not {type(event).__name__}")
         self._check_open()
+        header = event.header
         try:
+            if not (0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0):
+                raise ValueError(f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): seq must be "
+                                 ">= 0 and stamp_ns in [0, 2^63)")
             return self._publisher.publish(self.topic, event)
         except ValueError as e:
+            if header.seq == self._seq - 1:  # the number header() gave it is given again: nothing was lost
+                self._seq -= 1
             raise EventlogError(f"{self.topic}: {e}") from None
 
     def _check_open(self) -> None:

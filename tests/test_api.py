@@ -10,6 +10,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import eventlog
@@ -23,9 +24,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def test_all_names_the_public_api_and_each_resolves() -> None:
-    assert sorted(eventlog.__all__) == ["Consumer", "Event", "EventlogError", "Header", "Log", "Publisher",
-                                        "Summary", "TopicInfo", "Writer", "__version__", "export", "open",
-                                        "replay", "run"]
+    assert sorted(eventlog.__all__) == ["Consumer", "Event", "EventlogError", "Header", "Log", "Output",
+                                        "Publisher", "Summary", "TopicInfo", "Writer", "__version__", "export",
+                                        "open", "replay", "run"]
     for name in eventlog.__all__:
         assert getattr(eventlog, name) is not None
     assert (REPO / "eventlog" / "py.typed").is_file()
@@ -88,8 +89,12 @@ def test_publisher_events_are_recorded(endpoint: str, tmp_path: Path) -> None:
     try:
         with eventlog.Publisher("eventlog/lab/laser", LaserSample, connect=[endpoint]) as publisher:
             wait_until_connected(publisher.session)
-            for _ in range(5):
+            for i in range(5):
                 publisher.publish(LaserSample(header=publisher.header(START_NS), pan_rad=0, tilt_rad=0, range_m=1))
+                if i == 2:  # refused: its number goes to the next, so the recorder counts no loss
+                    with pytest.raises(eventlog.EventlogError, match="got `null`"):
+                        publisher.publish(LaserSample(header=publisher.header(START_NS), pan_rad=float("nan"),
+                                                      tilt_rad=0, range_m=1))
             with pytest.raises(eventlog.EventlogError, match="carries eventlog.LaserSample"):
                 publisher.publish(stream(1, 1)[1][1])
             deadline = time.monotonic() + 5
@@ -97,8 +102,9 @@ def test_publisher_events_are_recorded(endpoint: str, tmp_path: Path) -> None:
                 assert time.monotonic() < deadline, recorder.stats
                 time.sleep(0.05)
     finally:
-        recorder.stop()
+        stats = recorder.stop()
         session.close()
+    assert stats["eventlog/lab/laser"].gaps == 0 and stats["eventlog/lab/laser"].invalid == 0
     with eventlog.open(tmp_path / "p.mcap") as log:
         assert [e.header.seq for _, e in log.events("eventlog/lab/laser")] == [0, 1, 2, 3, 4]
 
@@ -217,15 +223,23 @@ def test_a_log_refuses_topics_it_does_not_show_and_arrays_of_untyped_topics(tmp_
         channel = writer.channel("lab/foo", "lab.Unregistered")
         writer.write_bytes(channel, b'{"x": 1}', START_NS, START_NS, 0)
     with eventlog.open(tmp_path / "foreign.mcap") as log:
-        with pytest.raises(eventlog.EventlogError, match="has no typed events"):
-            log.array("lab/foo", "x")
+        for read in (lambda: log.array("lab/foo", "x"), lambda: list(log.events("lab/foo"))):
+            with pytest.raises(eventlog.EventlogError, match="has no typed events .* is its plugin installed"):
+                read()
+        assert list(log.events()) == []  # every topic: the typed events only, as documented
         assert list(log.to_pandas("lab/foo")["x"]) == [1]
 
 
 def test_a_publisher_refuses_what_the_recorder_would_and_closes_once(endpoint: str) -> None:
     with eventlog.Publisher("eventlog/lab/laser", LaserSample, connect=[endpoint]) as publisher:
-        with pytest.raises(eventlog.EventlogError, match="Expected `float`, got `null`"):
-            publisher.publish(_sample(0, range_m=float("nan")))
+        for bad, message in ((_sample(0, range_m=float("nan")), "got `null` - at `\\$.range_m` \\(a NaN or infinite"),
+                             (_sample(0, range_m=np.float64(1.0)), "numpy.float64 is unsupported \\(numpy values go"),
+                             (LaserSample(header=eventlog.Header(0, -5), pan_rad=0, tilt_rad=0, range_m=1),
+                              "header out of range \\(seq 0, stamp_ns -5\\)"),
+                             (LaserSample(header=eventlog.Header(0, 2**63), pan_rad=0, tilt_rad=0, range_m=1),
+                              "header out of range")):
+            with pytest.raises(eventlog.EventlogError, match=message):
+                publisher.publish(bad)
         for timeout in (float("nan"), -1.0, float("inf")):
             with pytest.raises(eventlog.EventlogError, match="timeout must be a number of seconds"):
                 publisher.wait_for_subscriber(timeout)

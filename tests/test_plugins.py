@@ -49,6 +49,17 @@ class Crash(Consumer):
 
     def on_event(self, topic, event):
         return [("badlab/crash_out", event)] if event.header.seq < 1 else [("badlab/crash_out", 1 / 0)]
+
+
+class Numpy(Consumer):
+    name = "badlab.numpy"
+    inputs = ("badlab/crash_in",)
+    outputs = {"badlab/numpy_out": LaserSample}
+
+    def on_event(self, topic, event):
+        import numpy as np
+        return [("badlab/numpy_out", LaserSample(header=event.header, pan_rad=0, tilt_rad=0,
+                                                 range_m=np.float64(1.0)))]
 '''
 ENTRY_POINTS = '''[eventlog.schemas]
 clash = badlab.clash
@@ -122,6 +133,11 @@ def test_a_consumer_that_raises_fails_its_task_once_naming_the_consumer_event_an
     assert (f"eventlog: {recording} (replay) failed: consumer badlab.crash failed on badlab/crash_in seq 1: "
             "ZeroDivisionError: division by zero (plugin badlab 0.2)") in " ".join(result.stderr.split())
     assert not (tmp_path / "out.mcap").exists()
+    result = _eventlog(site, tmp_path, "replay", recording, "-o", "out.mcap", "--consumers", "badlab.numpy")
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert (f"eventlog: {recording} (replay) failed: consumer badlab.numpy wrote an event that cannot be written: "
+            "badlab/numpy_out: eventlog.LaserSample does not fit its schema: Encoding objects of type numpy.float64 "
+            "is unsupported") in " ".join(result.stderr.split())
 
 
 class ViewProbe(Event, kw_only=True):

@@ -46,11 +46,17 @@ def encode_json(event: Event) -> bytes:
     NaN or infinite float (which JSON writes as null), a string for a number or a value outside a Literal would
     otherwise make a message that no reader can decode.
     """
-    data = _encoder.encode(event)
+    name = type(event).__schema__ or type(event).__name__
+    try:
+        data = _encoder.encode(event)
+    except TypeError as e:  # a numpy scalar or array, a set, ...: no JSON type
+        raise ValueError(f"{name} does not fit its schema: {e} (numpy values go in as float(x), int(x) or "
+                         "x.tolist())") from None
     try:
         _typed_decoder(type(event)).decode(data)
     except msgspec.ValidationError as e:
-        raise ValueError(f"{type(event).__schema__ or type(event).__name__} does not fit its schema: {e}") from None
+        hint = " (a NaN or infinite float: JSON writes it as null)" if "got `null`" in str(e) else ""
+        raise ValueError(f"{name} does not fit its schema: {e}{hint}") from None
     return data
 
 

@@ -8,9 +8,11 @@ from collections.abc import Sequence
 
 import zenoh
 
-from consumers import ConsumerGraph
+from consumers import ConsumerFailed, ConsumerGraph
+from eventlog import plugins
 from eventlog.bus.samples import Received, decoded, received
 from eventlog.bus.session import KEY_ROOT, EventPublisher
+from eventlog.errors import EventlogError
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from schemas import Event
 
@@ -40,7 +42,10 @@ def serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, n
     ``name``, a liveliness token under READY_PREFIX says when the subscribers are in place; with ``published``,
     only outputs on those topics go on the bus (the rest stay inside the graph)."""
     with consumer_errors():
-        return _serve(session, graph, stop, name, published)
+        try:
+            return _serve(session, graph, stop, name, published)
+        except ConsumerFailed as e:  # live, the graph cannot go on without it: one line, naming its plugin
+            raise EventlogError(f"{e}{plugins.origin_note(e.consumer)}") from None
 
 
 def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, name: str,
@@ -71,9 +76,9 @@ def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, 
                 continue
             counts["in"] += 1
             for out_topic, derived in graph.feed(sample[0], event):
-                counts["out"] += _put(publisher, out_topic, derived, published)
+                counts["out"] += _put(publisher, out_topic, derived, published, graph)
         for out_topic, derived in graph.finish():
-            counts["out"] += _put(publisher, out_topic, derived, published)
+            counts["out"] += _put(publisher, out_topic, derived, published, graph)
     finally:
         if token is not None:
             token.undeclare()
@@ -82,9 +87,15 @@ def _serve(session: zenoh.Session, graph: ConsumerGraph, stop: threading.Event, 
     return counts
 
 
-def _put(publisher: EventPublisher, topic: str, event: Event, published: frozenset[str] | None) -> int:
+def _put(publisher: EventPublisher, topic: str, event: Event, published: frozenset[str] | None,
+         graph: ConsumerGraph) -> int:
     """Publish one output unless ``published`` leaves its topic out; 1 when it went out."""
     if published is not None and topic not in published:
         return 0
-    publisher.publish(topic, event)
+    try:
+        publisher.publish(topic, event)
+    except ValueError as e:  # a NaN or a numpy value in a field: the consumer's fault, not the bus's
+        consumer = graph.writer_of(topic) or ""
+        raise EventlogError(f"consumer {consumer or '(none)'} wrote an event that cannot be published: {topic}: {e}"
+                            f"{plugins.origin_note(consumer)}") from None
     return 1

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
-from consumers import ConsumerGraph
+from consumers import ConsumerFailed, ConsumerGraph
 from eventlog import __version__
 from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output
@@ -24,6 +24,7 @@ from eventlog.files.writer import LogWriter
 from eventlog.runtime.consumer_specs import ConsumerSpec, build_graph, consumer_errors
 from eventlog.runtime.hashes import sha256_file
 from eventlog.runtime.robots import ClosedLoop, TimeOrder, drivers_for
+from schemas import Event
 
 PROVENANCE = "provenance"
 
@@ -83,7 +84,7 @@ def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *
             for topic, event in reader.events(sorted(loop.inputs & schemas.keys())):
                 stamp = event.header.stamp_ns
                 for out_topic, derived in order.release(stamp):
-                    writer.write(out_topic, derived)
+                    _write(writer, out_topic, derived, graph)
                     events_out += 1
                 order.push(loop.feed(topic, event))
                 events_in += 1
@@ -93,7 +94,7 @@ def replay_file(input_path: Path, output: Path, specs: Sequence[ConsumerSpec], *
                     progress(256)
             order.push(loop.finish())
             for out_topic, derived in order.release():
-                writer.write(out_topic, derived)
+                _write(writer, out_topic, derived, graph)
                 events_out += 1
         if progress is not None:
             progress(events_in % 256)
@@ -136,6 +137,18 @@ def check_inputs_agree(paths: Sequence[str | Path]) -> tuple[set[str], int]:
                 if other[0] != schema:
                     raise EventlogError(f"topic {topic} has schema {other[0]} in {other[1]} but {schema} in {path}")
     return set(seen), messages
+
+
+def _write(writer: LogWriter, topic: str, event: Event, graph: ConsumerGraph) -> None:
+    """Write a derived event; one that cannot be written (a NaN, a numpy value in a field) is its consumer's
+    failure, not the recording's."""
+    try:
+        writer.write(topic, event)
+    except EventlogError as e:
+        consumer = graph.writer_of(topic)
+        if consumer is None:  # a simulated robot's report
+            raise
+        raise ConsumerFailed(f"consumer {consumer} wrote an event that cannot be written: {e}", consumer) from None
 
 
 def output_paths(inputs: Sequence[str | Path], output: str | Path) -> list[str | Path]:

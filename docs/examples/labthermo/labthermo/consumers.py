@@ -4,7 +4,7 @@ from collections.abc import Iterable
 
 import msgspec
 
-from consumers import Consumer, Output
+from eventlog import Consumer, Output
 from labthermo import OVERHEAT, TEMPERATURE
 from labthermo.schemas import Overheat, Temperature
 

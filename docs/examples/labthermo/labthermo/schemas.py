@@ -1,6 +1,6 @@
 """The thermometer's events: msgspec Structs registered by schema name (their JSON schema is generated)."""
 
-from schemas import Event
+from eventlog import Event
 
 
 class Temperature(Event, kw_only=True):
