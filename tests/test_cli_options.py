@@ -57,6 +57,8 @@ CASES = [
     (["replay", REC, "-o", OUT, "-j", "100000"], "--jobs must be at most 64 (a resource limit"),
     (["replay", REC, "-o", OUT, "--jobs", "0"], "--jobs must be >= 1"),
     (["replay", REC, "-o", ""], "the output is empty: give a results file"),
+    (["replay", REC, "-o", OUT, "--consumers", "laser.grasp"],
+     "consumer laser.grasp reads eventlog/laser/drag, which the recording does not have and laser.drag writes: add it"),
     (["--user", "", "--password", "x", "record", "-o", OUT, "-d", "1"], "--user is empty"),
     (["sweep", REC, "--grid", "laser.drag.x=1,2", "-o", OUT, "-j", "1000"], "--jobs must be at most 64"),
     (["train"], "eventlog: train: missing command (one of: finddd); see eventlog train --help"),

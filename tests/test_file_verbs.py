@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+from eventlog.files.info import describe
 from eventlog.files.reader import LogReader
-from eventlog.files.writer import LogWriter
+from eventlog.files.writer import RECORDING_METADATA, LogWriter
 from schemas import topics
 from tests.log_support import START_NS, laser, stream
 from tests.test_play_record_roundtrip import _channels, _foreign_log
@@ -98,3 +100,20 @@ def test_merge_refuses_the_same_input_twice_by_path_or_link(cli, tmp_path: Path)
     for alias in ("link.mcap", "hard.mcap"):
         assert f"(as {source}, the same file)" in cli("merge", source, tmp_path / alias, "-o", out).one_line_error()
     assert not out.exists()
+
+
+def test_info_of_a_merged_file_sums_every_input_s_losses(cli, tmp_path: Path) -> None:
+    """A merged file keeps each input's ``recording`` record (the split parts of one session, or two sessions):
+    ``info`` counts the losses of all of them, not the first one's."""
+    def recorded(path: Path, offset: int, gaps: int, dropped: int) -> Path:
+        with LogWriter(path) as writer:
+            account = {"schema": "eventlog.LaserSample", "gaps": gaps, "dropped": dropped, "tail_known": True}
+            writer.metadata(RECORDING_METADATA, {topics.LASER_SAMPLE: json.dumps(account)})
+            for i in range(10):
+                writer.write(topics.LASER_SAMPLE, laser(i, START_NS + 2 * i + offset))
+        return path
+
+    a, b = recorded(tmp_path / "a.mcap", 0, 4, 0), recorded(tmp_path / "b.mcap", 1, 1, 2)
+    cli("merge", a, b, "-o", tmp_path / "ab.mcap").ok()
+    (topic,) = describe(tmp_path / "ab.mcap")["topics"]
+    assert topic["losses"] == {"gaps": 5, "dropped": 2} and topic["tail_known"] is True

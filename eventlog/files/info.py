@@ -24,9 +24,10 @@ def describe(path: str | Path) -> dict[str, Any]:
         start, end = (stats.message_start_time, stats.message_end_time) if stats and stats.message_count else (0, 0)
         duration = (end - start) / 1e9
         counts = stats.channel_message_counts if stats else {}
-        recording = next((json_values(m.metadata) for m in contents.metadata if m.name == RECORDING_METADATA), {})
+        recording = _recording_accounts([json_values(m.metadata) for m in contents.metadata
+                                         if m.name == RECORDING_METADATA])
         losses = {topic: {k: v for k, v in values.items() if k in LOSS_FIELDS and v}
-                  for topic, values in recording.items() if isinstance(values, dict)}
+                  for topic, values in recording.items()}
         topics = []
         for channel in sorted(contents.channels.values(), key=lambda c: c.topic):
             schema = contents.schemas.get(channel.schema_id)
@@ -61,6 +62,23 @@ def describe(path: str | Path) -> dict[str, Any]:
             "attachments": [{"name": a.name, "media_type": a.media_type, "bytes": len(a.data)}
                             for a in contents.attachments],
         }
+
+
+def _recording_accounts(records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Each topic's account over every ``recording`` record (a merged file has one of each input): losses summed,
+    the first schema named, the tail known only when every record that has the topic knew it."""
+    accounts: dict[str, dict[str, Any]] = {}
+    for record in records:
+        for topic, values in record.items():
+            if not isinstance(values, dict):
+                continue
+            account = accounts.setdefault(topic, {"schema": values.get("schema", ""), "tail_known": True})
+            for field in LOSS_FIELDS:
+                value = values.get(field)
+                if isinstance(value, int) and not isinstance(value, bool):
+                    account[field] = account.get(field, 0) + value
+            account["tail_known"] = account["tail_known"] and bool(values.get("tail_known"))
+    return accounts
 
 
 def json_values(values: dict[str, str]) -> dict[str, Any]:

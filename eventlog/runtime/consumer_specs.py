@@ -95,7 +95,24 @@ def specs_for(names: Sequence[str] | None, settings: dict[str, dict[str, object]
     for name in settings:
         if name not in chosen:
             raise EventlogError(f"--set {name}.…: consumer {name} is not among those run ({', '.join(chosen)})")
+    available = set(available_topics)
+    if names and available:
+        _check_fed(chosen, available)
     return [_spec(CONSUMERS[name], settings.get(name, {})) for name in chosen]
+
+
+def _check_fed(chosen: Sequence[str], available: set[str]) -> None:
+    """Refuse a chain cut short: a chosen consumer reads a topic that another consumer writes, and neither the
+    recording has it nor a chosen consumer writes it (it would silently derive nothing from it)."""
+    have = available | {t for name in chosen for t in CONSUMERS[name].outputs}
+    written = {t: n for n, cls in CONSUMERS.items() for t in cls.outputs}
+    for name in chosen:
+        missing = sorted(t for t in set(CONSUMERS[name].inputs) - have if t in written)
+        if missing:
+            upstream = sorted({written[t] for t in missing})
+            raise EventlogError(f"consumer {name} reads {', '.join(missing)}, which the recording does not have and "
+                                f"{', '.join(upstream)} {'writes' if len(upstream) == 1 else 'write'}: add "
+                                f"{'it' if len(upstream) == 1 else 'them'} to --consumers")
 
 
 def known() -> str:
