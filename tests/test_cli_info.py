@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from eventlog.files.writer import LogWriter
-from schemas import LaserSample, LeapGesture, topics
+from schemas import Header, LaserSample, LeapGesture, Vector3, topics
 from tests.log_support import START_NS, stream
 
 
@@ -44,3 +44,19 @@ def test_info_prints_the_same_as_a_table(cli, tmp_path: Path) -> None:
                     [topics.LEAP_GESTURE, LeapGesture.__schema__, "json/jsonschema", "31", "10.0", ""]]
     assert "session: scenario=teach, seed=4" in result.stdout
     assert "attachment model.json (application/json, 2 B)" in result.stdout
+
+
+def test_a_topic_s_rate_is_over_its_own_span(cli, tmp_path: Path) -> None:
+    """A 500 Hz sensor that ran for the last second of a 5 s file is at 500 Hz, as ``ros2 topic hz`` and Foxglove
+    say, not at a fifth of it (its span is read from the message indexes, no chunk decompressed)."""
+    path = tmp_path / "late.mcap"
+    with LogWriter(path, chunk_bytes=4096) as writer:
+        for i in range(51):  # 10 Hz over 5 s
+            writer.write(topics.LEAP_GESTURE, LeapGesture(header=Header(seq=i, stamp_ns=START_NS + i * 100_000_000),
+                                                          kind="key_tap", finger=1, position=Vector3(0, 0, 0)))
+        for i in range(501):  # 500 Hz over the last second
+            writer.write(topics.LASER_SAMPLE, LaserSample(header=Header(seq=i, stamp_ns=START_NS + 4 * 10**9
+                                                                       + i * 2_000_000),
+                                                          pan_rad=0.0, tilt_rad=0.0, range_m=1.0))
+    rates = {t["topic"]: t["rate_hz"] for t in json.loads(cli("info", "--json", path).ok().stdout)["topics"]}
+    assert rates == {topics.LEAP_GESTURE: 10.0, topics.LASER_SAMPLE: 500.0}

@@ -28,14 +28,17 @@ def describe(path: str | Path) -> dict[str, Any]:
                                          if m.name == RECORDING_METADATA])
         losses = {topic: {k: v for k, v in values.items() if k in LOSS_FIELDS and v}
                   for topic, values in recording.items()}
+        spans = reader.channel_spans()
         topics = []
         for channel in sorted(contents.channels.values(), key=lambda c: c.topic):
             schema = contents.schemas.get(channel.schema_id)
             count = counts.get(channel.id, 0)
+            first, last = spans.get(channel.id, (start, end))  # the topic's own span (the file's when unindexed)
             topics.append({"topic": channel.topic, "schema": schema.name if schema else "",
                            "schema_encoding": schema.encoding if schema else "",
                            "message_encoding": channel.message_encoding, "messages": count,
-                           "rate_hz": round((count - 1) / duration, 2) if count > 1 and duration > 0 else None,
+                           "rate_hz": round((count - 1) * 1e9 / (last - first), 2) if count > 1 and last > first
+                           else None,
                            "losses": losses.get(channel.topic, {}),
                            "plugin": str(plugins.SCHEMA_ORIGIN.get(schema.name, "")) if schema else ""})
         for topic in sorted(set(losses) - {t["topic"] for t in topics}):  # nothing written: all lost or invalid

@@ -44,6 +44,10 @@ from schemas import Event
 
 CUT_SHORT = "the file is cut short (its writer did not finish it)"
 _DATA_END = struct.Struct("<BQI")
+_INDEX_HEAD = struct.Struct("<BQHI")
+"""A message index record's opcode, length, channel id and records length."""
+MAX_INDEX_BYTES = 1 << 30
+"""A message index read for a channel's span is at most this long (a damaged length is not followed)."""
 _DECODE_ERRORS = (ValueError, TypeError)
 """What decoding a message can raise; msgspec recurses into nesting, so deep JSON overflows it."""
 _READ_ERRORS = Exception
@@ -300,6 +304,34 @@ class LogReader:
         wanted = None if topics is None else set(topics)
         return self._indexed_rows(wanted, start_ns, end_ns) if self.indexed else \
             self._scanned_rows(wanted, start_ns, end_ns)
+
+    def channel_spans(self) -> dict[int, tuple[int, int]]:
+        """Each channel's first and last log time, from the message indexes of the first and last chunk that hold
+        it (no chunk is decompressed); empty for a file without chunk indexes."""
+        holding: dict[int, list[Any]] = {}
+        for index in self.summary.chunk_indexes if self.indexed and self.summary else []:
+            for channel_id, offset in index.message_index_offsets.items():
+                holding.setdefault(channel_id, []).append((index.message_start_time, offset))
+        spans = {}
+        for channel_id, chunks in holding.items():
+            chunks.sort()
+            times = [t for _, offset in (chunks[0], chunks[-1]) for t in self._index_times(offset)]
+            if times:
+                spans[channel_id] = (min(times), max(times))
+        return spans
+
+    def _index_times(self, offset: int) -> list[int]:
+        """The log times of the message index record at ``offset`` (none when it is not one)."""
+        f = self._file
+        f.seek(offset)
+        head = f.read(_INDEX_HEAD.size)
+        if len(head) < _INDEX_HEAD.size:
+            return []
+        opcode, _, _, length = _INDEX_HEAD.unpack(head)
+        if opcode != Opcode.MESSAGE_INDEX or length % 16 or length > MAX_INDEX_BYTES:
+            return []
+        body = f.read(length)
+        return [t for t, _ in struct.iter_unpack("<QQ", body[:len(body) - len(body) % 16])]
 
     def check_data_section(self) -> None:
         """Warn when the data section fails DataEnd's CRC (its metadata, outside any chunk, may be wrong)."""
