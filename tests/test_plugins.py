@@ -158,6 +158,8 @@ def test_a_view_hook_draws_its_schema_and_a_failing_one_falls_back_to_text(tmp_p
     def hook(topic: str, event: ViewProbe) -> list[tuple[str, object]]:
         if event.value < 0:
             raise RuntimeError("negative")
+        if event.value == 0:  # not an archetype: rerun would only warn and drop it
+            return [("plots/probe/value", event.value)]
         return [("plots/probe/value", rr.Scalars(event.value))]
 
     monkeypatch.setitem(plugins.VIEWS, ViewProbe.__schema__, hook)
@@ -168,7 +170,7 @@ def test_a_view_hook_draws_its_schema_and_a_failing_one_falls_back_to_text(tmp_p
         stats = convert([write_log(tmp_path / "p.mcap", events)], tmp_path / "p.rrd")
     finally:
         plugin_handler.cache_clear()
-    assert stats.drawn[ViewProbe.__schema__] == 2 and stats.as_text[ViewProbe.__schema__] == 2
+    assert stats.drawn[ViewProbe.__schema__] == 1 and stats.as_text[ViewProbe.__schema__] == 3
     assert stats.rows.get("plots/probe/value")
 
 

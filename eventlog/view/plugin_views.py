@@ -28,7 +28,17 @@ def plugin_handler(schema: str) -> Handler | None:
             drawn = list(hook(message.topic, event))
         except Exception as e:  # a third-party hook's failure shows the message as text instead
             raise ValueError(f"view hook of plugin {plugin or '?'} failed: {type(e).__name__}: {e}") from None
+        for item in drawn:  # checked whole before any is logged: rerun only warns of what it cannot log
+            if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)
+                    and hasattr(item[1], "as_component_batches")):
+                raise ValueError(f"view hook of plugin {plugin or '?'} returned {_short(item)}, not an (entity path, "
+                                 "rerun archetype) pair such as ('plots/x', rr.Scalars(v))")
         for path, archetype in drawn:
             scene.log(entity_path(path), archetype)
 
     return show
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
