@@ -7,8 +7,10 @@ from collections.abc import Sequence
 
 import zenoh
 
-from eventlog.bus.session import EventPublisher, open_peer_session
+from eventlog.bus.keys import topic_to_key
+from eventlog.bus.session import SCHEMA_ROOT, EventPublisher, open_peer_session
 from eventlog.errors import EventlogError
+from eventlog.files.writer import schema_record
 from schemas import MAX_STAMP_NS, Event, Header
 
 MAX_WAIT_S = 86_400.0
@@ -34,6 +36,12 @@ class Publisher:
         self._own = session is None
         self._session = open_peer_session(listen, connect, listens=False) if session is None else session
         self._publisher = EventPublisher(self._session)
+        # its schema, for a recorder without the plugin that defines it: announced before the first event (as a
+        # player does) and served to a recorder that asks later
+        encoding, data = schema_record(schema)
+        self._schema = (f"{SCHEMA_ROOT}/{topic_to_key(schema.__schema__)}", data, encoding.encode())
+        self._schema_server = self._session.declare_queryable(self._schema[0], self._serve_schema)
+        self._announced = False
         self._seq = 0
         self._closed = False
 
@@ -71,11 +79,19 @@ class Publisher:
             if not (0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0):
                 raise ValueError(f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): seq must be "
                                  ">= 0 and stamp_ns in [0, 2^63)")
+            if not self._announced:
+                key, data, encoding = self._schema
+                self._session.put(key, data, attachment=encoding, congestion_control=zenoh.CongestionControl.BLOCK)
+                self._announced = True
             return self._publisher.publish(self.topic, event)
         except ValueError as e:
             if header.seq == self._seq - 1:  # the number header() gave it is given again: nothing was lost
                 self._seq -= 1
             raise EventlogError(f"{self.topic}: {e}") from None
+
+    def _serve_schema(self, query: zenoh.Query) -> None:
+        key, data, encoding = self._schema
+        query.reply(key, data, attachment=encoding)
 
     def _check_open(self) -> None:
         if self._closed:
@@ -86,6 +102,7 @@ class Publisher:
         if self._closed:
             return
         self._closed = True
+        self._schema_server.undeclare()
         self._publisher.close()
         if self._own:
             self._session.close()

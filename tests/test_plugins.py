@@ -4,14 +4,16 @@ undeclared topic. Each is a one-line error naming the plugin; the built-in consu
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from schemas import Event, Header, LaserSample
-from tests.log_support import stream, write_log
+from tests.log_support import START_NS, stream, write_log
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -181,3 +183,41 @@ def test_run_picks_up_a_plugin_consumer(site: Path, tmp_path: Path) -> None:
                        "--listen", free_endpoint())
     assert result.returncode == 0, result.stderr
     assert "running badlab.rogue" in result.stderr and "0 events in" in result.stderr
+
+
+class LabWrench(Event, kw_only=True):
+    """A lab's own sensor event, known to this process only (no plugin installs it)."""
+
+    __schema__ = "tests.LabWrench"
+    force_n: float
+
+
+def test_a_recorder_without_the_plugin_keeps_its_events_with_the_schema_the_publisher_serves(tmp_path: Path) -> None:
+    """A lab's sensor recorded on a machine without the lab's package: its events are kept as they came (their
+    header checked), with the JSON schema the Publisher announced, and read back typed where the package is."""
+    import eventlog
+    from eventlog.bus.session import free_endpoint
+    from eventlog.files.reader import LogReader
+
+    endpoint, output = free_endpoint(), tmp_path / "lab.mcap"
+    recorder = subprocess.Popen([sys.executable, "-m", "eventlog", "record", "-o", str(output), "--listen", endpoint],
+                                cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)}, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    try:
+        recorder.stderr.readline()  # listening
+        with eventlog.Publisher("eventlog/lab/wrench", LabWrench, connect=[endpoint]) as publisher:
+            publisher.wait_for_subscriber()
+            for i in range(20):
+                publisher.publish(LabWrench(header=publisher.header(START_NS + i * 2_000_000), force_n=i / 4))
+            time.sleep(1.5)  # flushed within a second
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        out, err = recorder.communicate(timeout=60)
+    assert recorder.returncode == 0, err
+    with LogReader(output) as reader:
+        (channel,) = [c for c in reader.contents.channels.values() if c.topic == "eventlog/lab/wrench"]
+        schema = reader.contents.schemas[channel.schema_id]
+        assert (schema.name, schema.encoding) == ("tests.LabWrench", "jsonschema") and b"force_n" in schema.data
+    with eventlog.open(output) as log:
+        assert [e.force_n for _, e in log.events("eventlog/lab/wrench")] == [i / 4 for i in range(20)]
+        assert log.topics["eventlog/lab/wrench"].messages == 20 and "eventlog/_invalid" not in log.topics

@@ -87,8 +87,7 @@ def test_bad_payloads_go_to_the_invalid_channel_with_topic_error_and_raw_bytes(b
     bad = [
         (topics.LASER_SAMPLE, b'{"header":{"seq":1,"stamp_ns":5},"pan_rad":"left","tilt_rad":0,"range_m":1}', schema,
          "json", "Expected `float`, got `str`"),
-        ("eventlog/other", b'{"header":{"seq":0,"stamp_ns":5}}', "eventlog.NoSuchEvent", "json",
-         "unknown schema 'eventlog.NoSuchEvent'"),
+        ("eventlog/other", b'{"x": 1}', "eventlog.NoSuchEvent", "json", "missing required field `header`"),
         (topics.LASER_SAMPLE, b"\x00\xff not json at all", schema, "json", "malformed"),
         (topics.LASER_SAMPLE, b"pan=0.1", schema, "text/plain", "unsupported encoding 'text/plain'"),
         (topics.LASER_SAMPLE, encode(laser(2, START_NS)).replace(b'"seq":2', b'"seq":-2'), schema, "json",
@@ -100,15 +99,22 @@ def test_bad_payloads_go_to_the_invalid_channel_with_topic_error_and_raw_bytes(b
         for topic, payload, schema_name, encoding, _ in bad:
             publisher.publish_bytes(topic, payload, schema_name, encoding)
         publisher.publish(topics.LASER_SAMPLE, laser(1, START_NS + 1))
-        return 2 + len(bad)
+        # a schema this recorder has no plugin for, with a valid header: kept as it came, not invalid
+        publisher.publish_bytes("eventlog/other", b'{"header":{"seq":1,"stamp_ns":5},"x":2}', "eventlog.NoSuchEvent",
+                                "json", 1)
+        return 3 + len(bad)
 
     stats = _record(bus, tmp_path / "log.mcap", publish)
     assert (stats[topics.LASER_SAMPLE].messages, stats[topics.LASER_SAMPLE].invalid) == (2, 4)
-    assert (stats["eventlog/other"].messages, stats["eventlog/other"].invalid) == (0, 1)
+    assert (stats["eventlog/other"].messages, stats["eventlog/other"].invalid) == (1, 1)
     assert stats[topics.LASER_SAMPLE].gaps == 0
     with LogReader(tmp_path / "log.mcap") as reader:
         invalid = [e for _, e in reader.events([topics.INVALID])]
         assert [e.header.seq for _, e in reader.events([topics.LASER_SAMPLE])] == [0, 1]
+    with LogReader(tmp_path / "log.mcap") as reader:
+        (kept,) = list(reader.messages(["eventlog/other"], raw=True))
+    assert (kept.data, kept.schema, kept.log_time, kept.sequence) == (b'{"header":{"seq":1,"stamp_ns":5},"x":2}',
+                                                                      "eventlog.NoSuchEvent", 5, 1)
     assert all(isinstance(e, InvalidMessage) for e in invalid)
     assert [(e.topic, e.payload) for e in invalid] == [(t, p) for t, p, *_ in bad]
     for event, (_, _, schema_name, _, reason) in zip(invalid, bad):

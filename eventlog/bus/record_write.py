@@ -2,9 +2,11 @@
 
 A message of an eventlog topic must decode as its schema (JSON, or protobuf of Foxglove's types with the header's
 seq in the sample's attachment) with an in-range header, on a topic that keeps one schema and encoding; anything
-else is kept whole on ``eventlog/_invalid``, its loss counted once. A foreign topic's samples are written as they
-come with the schema a player serves. Runs of one topic's messages are checked and written as one batch
-(``write_run``); one that needs a look of its own goes one by one (``write``), which finds what is wrong.
+else is kept whole on ``eventlog/_invalid``, its loss counted once. A JSON event of a schema this recorder has no
+plugin for is written as it came, its header checked, with the schema its publisher serves (``eventlog.Publisher``
+and players do). A foreign topic's samples are written as they come with the schema a player serves. Runs of one
+topic's messages are checked and written as one batch (``write_run``); one that needs a look of its own goes one by
+one (``write``), which finds what is wrong.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from eventlog.bus.keys import topic_to_key
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.bus.record_runs import count_run, count_seqs, count_written, run_end, run_headers
 from eventlog.bus.session import SCHEMA_ROOT
-from eventlog.files.codec import JSON, PROTOBUF, decodable, decode_header, encode, event_type
+from eventlog.files.codec import JSON, PROTOBUF, decodable, decode_header, encode, event_type, json_header
 from eventlog.files.protobuf import seq_of
 from eventlog.files.writer import LogWriter
 from schemas import MAX_STAMP_NS, Header, InvalidMessage, topics
@@ -125,14 +127,18 @@ class MessageWriter:
         if not sample.key.startswith(EVENTLOG_PREFIX):
             self._write_foreign(sample, stats)
             return
-        if not decodable(sample.schema, sample.encoding) or event_type(sample.schema) is None:
-            reason = f"unknown schema {sample.schema!r}" if sample.encoding == JSON else \
+        registered = decodable(sample.schema, sample.encoding) and event_type(sample.schema) is not None
+        if not registered and not (sample.encoding == JSON and sample.schema):
+            reason = "no schema name" if sample.encoding == JSON else \
                 f"unsupported encoding {sample.encoding!r} for schema {sample.schema!r}"
             self._write_invalid(sample, stats, reason)
             return
         try:
             seq = seq_of(sample.attachment) if sample.encoding == PROTOBUF else 0
-            header = decode_header(sample.schema, sample.payload, sample.encoding, seq)
+            # a schema this recorder has no plugin for is kept as it came, its header checked (a lab's sensor
+            # recorded on a machine without the lab's package)
+            header = decode_header(sample.schema, sample.payload, sample.encoding, seq) if registered else \
+                json_header(sample.payload)
         except ValueError as e:  # msgspec.DecodeError is one
             self._write_invalid(sample, stats, str(e))
             return
@@ -148,7 +154,15 @@ class MessageWriter:
             self._write_invalid(sample, stats, f"{sample.encoding} message on a topic recorded as "
                                 f"{self._file().encoding(sample.key)}", header.seq)
             return
-        channel = self._file().channel(sample.key, sample.schema, message_encoding=sample.encoding)
+        if registered:
+            channel = self._file().channel(sample.key, sample.schema, message_encoding=sample.encoding)
+        else:
+            known = self._foreign_schema(sample.schema)  # as its publisher serves it
+            if known is None:
+                self.refused["schemas"] += 1
+                return
+            channel = self._file().channel(sample.key, sample.schema, schema_encoding=known[0], schema_data=known[1],
+                                           message_encoding=JSON)
         self._file().write_bytes(channel, sample.payload, header.stamp_ns, sample.received_ns, header.seq)
         self._count_sequence(sample, header.seq, stats)
         self._counted(sample, stats, header.stamp_ns)

@@ -96,6 +96,19 @@ def decode(schema: str, data: bytes, encoding: str = JSON, seq: int = 0) -> Even
         raise msgspec.DecodeError("JSON nested too deeply to decode") from None
 
 
+class _Stamped(msgspec.Struct):
+    header: Header
+
+
+_stamped = msgspec.json.Decoder(_Stamped)
+
+
+def json_header(data: bytes) -> Header:
+    """The header of a JSON event of any schema, registered or not (the rest of it checked as JSON only);
+    ``ValueError`` when it is not JSON or has no valid header."""
+    return _stamped.decode(data).header
+
+
 def decode_header(schema: str, data: bytes, encoding: str = JSON, seq: int = 0) -> Header:
     """The header of a message of a registered schema, the message checked as ``decode`` checks it (JSON decoded
     whole as its Struct; protobuf parsed whole, its other fields left unread). Raises ``ValueError`` as ``decode``

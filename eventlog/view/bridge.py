@@ -14,24 +14,16 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import foxglove
-import msgspec
 import zenoh
 
 from eventlog.bus.session import KEY_ROOT, schema_of
 from eventlog.errors import EventlogError
-from eventlog.files.codec import JSON, decodable, decode, event_type
+from eventlog.files.codec import JSON, decodable, decode, event_type, json_header
 from eventlog.files.writer import schema_record
 from eventlog.view.drawing import selected
-from schemas import Event, Header
+from schemas import Event
 
 SERVER_NAME = "eventlog"
-
-
-class _Stamped(msgspec.Struct):
-    header: Header
-
-
-_stamp = msgspec.json.Decoder(_Stamped)
 
 
 @dataclass
@@ -58,7 +50,7 @@ def log_time(encoding: str, schema: str, payload: bytes) -> int:
     """The header stamp of an event (UTC ns), else the time it was received."""
     try:
         if encoding == JSON:
-            return _stamp.decode(payload).header.stamp_ns
+            return json_header(payload).stamp_ns
         if decodable(schema, encoding):
             event = decode(schema, payload, encoding)
             if isinstance(event, Event):
