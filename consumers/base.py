@@ -44,8 +44,9 @@ class Consumer(ABC):
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
         if "name" in cls.__dict__:
-            if cls.name in CONSUMERS:
-                raise TypeError(f"consumer {cls.name} is defined twice")
+            known = CONSUMERS.get(cls.name)
+            if known is not None and (known.__module__, known.__qualname__) != (cls.__module__, cls.__qualname__):
+                raise TypeError(f"consumer {cls.name} is defined twice")  # not just this one run again
             CONSUMERS[cls.name] = cls
 
     def __init__(self, params: msgspec.Struct | None = None, files: Mapping[str, bytes] | None = None):

@@ -35,10 +35,17 @@ class Event(msgspec.Struct, kw_only=True, omit_defaults=True):
         if cls.__name__.startswith("_"):
             return
         name = cls.__dict__.get("__schema__") or f"eventlog.{cls.__name__}"
-        if name in SCHEMAS and SCHEMAS[name] is not cls:
+        known = SCHEMAS.get(name)
+        if known is not None and known is not cls and not _same_definition(known, cls):
             raise TypeError(f"schema name {name} is registered twice")
         cls.__schema__ = name
         SCHEMAS[name] = cls
+
+
+def _same_definition(old: type, new: type) -> bool:
+    """Whether ``new`` is ``old`` defined again where it was (a notebook cell or a script run again): it replaces
+    it, as a redefined function does."""
+    return (old.__module__, old.__qualname__) == (new.__module__, new.__qualname__)
 
 
 def lookup(name: str) -> type[Event] | None:

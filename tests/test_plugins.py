@@ -221,3 +221,27 @@ def test_a_recorder_without_the_plugin_keeps_its_events_with_the_schema_the_publ
     with eventlog.open(output) as log:
         assert [e.force_n for _, e in log.events("eventlog/lab/wrench")] == [i / 4 for i in range(20)]
         assert log.topics["eventlog/lab/wrench"].messages == 20 and "eventlog/_invalid" not in log.topics
+
+
+def test_an_event_or_consumer_defined_again_where_it_was_replaces_it() -> None:
+    """A notebook cell or script run again defines its classes again: they replace the first ones; the same name
+    from elsewhere is still refused."""
+    from consumers import CONSUMERS
+    from schemas import lookup
+
+    source = ('import eventlog\n'
+              'class Probe(eventlog.Event, kw_only=True):\n    __schema__ = "tests.Rerun"\n    x: float\n'
+              'class Lp(eventlog.Consumer):\n    name = "tests.rerun"\n    inputs = ("a",)\n'
+              '    outputs = {"b": Probe}\n    def on_event(self, topic, event):\n        return []\n')
+    first: dict = {"__name__": "notebook_cell"}
+    again: dict = {"__name__": "notebook_cell"}
+    exec(source, first)
+    exec(source, again)
+    try:
+        assert lookup("tests.Rerun") is again["Probe"] and CONSUMERS["tests.rerun"] is again["Lp"]
+        with pytest.raises(TypeError, match="schema name tests.Rerun is registered twice"):
+            exec(source, {"__name__": "another_module"})
+    finally:
+        CONSUMERS.pop("tests.rerun", None)
+        from schemas._base import SCHEMAS
+        SCHEMAS.pop("tests.Rerun", None)
