@@ -78,9 +78,12 @@ def test_a_foreign_file_plays_and_records_back_to_the_same_topics_encodings_and_
     wait_until_connected(connector)
     assert Player(source, connector).run() == 30
     _wait_taken(recorder, 30)
-    recorder.stop()
+    time.sleep(0.2)  # the player's last-seq announcements, which a foreign topic's account must not take
+    stats = recorder.stop()
     subscriber.undeclare()
     assert _channels(tmp_path / "again.mcap") == _channels(source)
+    assert {t: (s.messages, s.gaps) for t, s in stats.items() if not t.startswith("eventlog/")} == {
+        "/tf": (10, 0), "/camera/image": (10, 0), "odd//topic*?": (10, 0)}
     assert {k: e for k, e in seen if not k.startswith("_eventlog")} == {
         "%2Ftf": "application/json;foxglove.FrameTransforms",
         "%2Fcamera/image": "application/protobuf;foxglove.RawImage",

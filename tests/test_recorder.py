@@ -259,6 +259,25 @@ def test_losses_at_the_tail_are_counted_from_the_announced_last_seq(bus, cli, tm
     assert "tail unknown" in cli("info", tmp_path / "log.mcap").ok().flat
 
 
+def test_an_announcement_before_a_restart_is_not_the_new_run_s_end(bus, tmp_path: Path) -> None:
+    """A producer ran seqs 0-99 and announced 99; it started again from 0 and the recording ended before the new
+    run announced its end: one restart, no gap (the old run's 99 says nothing of where the new one ended)."""
+    listener, connector = bus
+
+    def publish(publisher: EventPublisher) -> int:
+        for seq in range(100):
+            publisher.publish_bytes(topics.LASER_SAMPLE, encode(laser(seq, START_NS + seq)), LaserSample.__schema__)
+        connector.put(f"{LAST_SEQ_ROOT}/{topics.LASER_SAMPLE}", b"99")
+        time.sleep(0.3)  # taken before the new run's first message
+        for seq in range(30):
+            publisher.publish_bytes(topics.LASER_SAMPLE, encode(laser(seq, START_NS + 1000 + seq)),
+                                    LaserSample.__schema__)
+        return 130
+
+    sample = _record(bus, tmp_path / "log.mcap", publish)[topics.LASER_SAMPLE]
+    assert (sample.messages, sample.restarts, sample.gaps) == (130, 1, 0)  # (its close may announce 29 in time)
+
+
 def test_topics_past_the_channel_cap_are_refused_counted_and_recording_goes_on(bus, tmp_path: Path) -> None:
     def publish(publisher: EventPublisher) -> int:
         for i in range(6):

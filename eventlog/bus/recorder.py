@@ -40,7 +40,7 @@ from eventlog.bus.record_metadata import (
 from eventlog.bus.record_progress import ProgressReporter
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.bus.record_runs import run_end
-from eventlog.bus.record_write import MessageWriter
+from eventlog.bus.record_write import EVENTLOG_PREFIX, MessageWriter
 from eventlog.bus.session import KEY_ROOT, LAST_SEQ_ROOT, SCHEMA_ROOT
 from eventlog.errors import EventlogError
 from eventlog.files.compress import default_threads
@@ -106,6 +106,9 @@ class Recorder:
         self._max_channels = max_channels
         self._pending_drops: dict[str, int] = {}
         self._announced: dict[str, int] = {}
+        self._announced_restarts: dict[str, int] = {}
+        """Each announced topic's restarts when its last announcement was taken: one counted since means the
+        announcement was the previous run's."""
         self._flushed: dict[str, tuple[int, int]] = {}
         """Each topic's messages and bytes in the file at its last flush: what a cut back to it keeps."""
         self._queue: deque[Queued] = deque()
@@ -393,6 +396,8 @@ class Recorder:
                         # the latest counts: a producer announces in order, and one that restarted announces its
                         # new run's last seq (its data may still be on the way: announcements overtake the intake)
                         self._announced[sample.key] = sample.last_seq
+                        announcer = self.stats.get(sample.key)
+                        self._announced_restarts[sample.key] = announcer.restarts if announcer else 0
                         i, announcements = i + 1, announcements + 1
                         continue
                     if sample.schema_data is not None:
@@ -507,8 +512,10 @@ class Recorder:
         """Count each announced topic's tail losses (``tail_gaps``) as gaps."""
         for topic, announced in self._announced.items():
             stats = self._stats(topic)
-            if stats is None:
-                continue
+            if stats is None or not topic.startswith(EVENTLOG_PREFIX):
+                continue  # a foreign topic's sequences are its source's (a player's file): not counted
+            if stats.restarts > self._announced_restarts.get(topic, 0):
+                continue  # announced by the run before a restart: where the new run ended is not known
             last = self._messages.last_seq.get(topic, -1)
             stats.gaps += tail_gaps(announced, last, self._pending_drops.get(topic, 0))
             stats.tail_known = True
