@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import json
 from pathlib import Path
 
@@ -106,3 +107,32 @@ def test_existing_tables_are_kept_without_force(cli, tmp_path: Path) -> None:
     cli("export", path, "-o", tmp_path / "out", "--force").ok()
     (tmp_path / "file").write_text("x")
     assert "is not a directory" in cli("export", path, "-o", tmp_path / "file").one_line_error()
+
+
+def test_topics_that_make_one_table_name_are_refused_before_anything_is_written(cli, tmp_path: Path) -> None:
+    path = write_log(tmp_path / "a.mcap", [("a/b", laser(0, 1_000)), ("a.b", laser(1, 2_000)), ("c", laser(2, 3_000))])
+    message = cli("export", path, "-o", tmp_path / "out").one_line_error()
+    assert "topics 'a.b' and 'a/b' make one table name (a.b): export them to separate folders" in message
+    assert not (tmp_path / "out").exists()
+    cli("export", path, "-o", tmp_path / "one", "--topics", "a/b", "--topics", "c").ok()
+    assert sorted(p.name for p in (tmp_path / "one").iterdir()) == ["a.b.parquet", "c.parquet"]
+
+
+def test_a_payload_no_reader_decodes_is_exported_whole(cli, tmp_path: Path) -> None:
+    """A CBOR channel (a foreign encoding): its payloads are the table's ``data`` column, binary in Parquet and
+    base64 in CSV, not left out."""
+    from mcap.writer import Writer
+
+    payloads = [bytes([0xA1, 0x61, 0x78, i]) for i in range(3)]
+    with open(tmp_path / "cbor.mcap", "wb") as f:
+        writer = Writer(f)
+        writer.start()
+        channel = writer.register_channel("odd", "cbor", 0)
+        for i, data in enumerate(payloads):
+            writer.add_message(channel, log_time=i + 1, data=data, publish_time=i + 1)
+        writer.finish()
+    cli("export", tmp_path / "cbor.mcap", "-o", tmp_path / "pq").ok()
+    assert pq.read_table(tmp_path / "pq" / "odd.parquet").to_pylist() == [
+        {"log_time": i + 1, "data": data} for i, data in enumerate(payloads)]
+    cli("export", tmp_path / "cbor.mcap", "-o", tmp_path / "csv", "--format", "csv").ok()
+    assert list(pd.read_csv(tmp_path / "csv" / "odd.csv")["data"]) == [base64.b64encode(d).decode() for d in payloads]

@@ -7,6 +7,7 @@ tables. Tables are written in batches of bounded rows and bytes, so memory stays
 
 from __future__ import annotations
 
+import base64
 import json
 import re
 from collections.abc import Iterable, Sequence
@@ -63,9 +64,11 @@ def plain(value: Any) -> Any:
 def row_of(message: LogMessage, images: str = "none", image_dir: Path | None = None) -> dict[str, Any]:
     """One table row: ``log_time`` and the message's flattened fields, bytes fields as ``images`` says."""
     event = message.event
+    if event is None:  # an encoding this reader does not decode: the payload itself, whatever ``images`` says
+        return {"log_time": message.log_time, "data": message.data}
     content = plain(event)
     if not isinstance(content, dict):
-        content = {"value": content if content is not None else message.data}
+        content = {"value": content}
     row = {"log_time": message.log_time}
     for key, value in flatten(content).items():
         if isinstance(value, (bytes, bytearray)):
@@ -175,7 +178,9 @@ class _Table:
 
 
 def _csv_cells(row: dict[str, Any]) -> dict[str, Any]:
-    return {k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in row.items()}
+    """CSV has no lists nor binary cells: lists and dicts as JSON, bytes (a payload not decoded) as base64."""
+    return {k: json.dumps(v) if isinstance(v, (list, dict)) else
+            base64.b64encode(v).decode() if isinstance(v, (bytes, bytearray)) else v for k, v in row.items()}
 
 
 @dataclass(frozen=True)
@@ -212,8 +217,15 @@ def export(source: str | Path, folder: str | Path, *, fmt: str = "parquet", topi
             raise EventlogError(f"{folder}: is not a directory")
         if not folder.parent.exists():
             raise EventlogError(f"{folder.parent}: no such directory")
-        folder.mkdir(exist_ok=True)
         chosen = list(topics) if topics else available
+        by_name: dict[str, list[str]] = {}
+        for t in chosen:
+            by_name.setdefault(table_name(t), []).append(t)
+        shared = [names for names in by_name.values() if len(names) > 1]
+        if shared:
+            raise EventlogError(f"{source}: topics {' and '.join(map(repr, shared[0]))} make one table name "
+                                f"({table_name(shared[0][0])}): export them to separate folders with --topics")
+        folder.mkdir(exist_ok=True)
         targets = {t: check_output(folder / f"{table_name(t)}.{fmt}", force=force, inputs=[source]) for t in chosen}
         with ExitStack() as stack:  # every table appears whole at the end, or none does
             tables = {t: _Table(stack.enter_context(atomic_output(path, force=force)), fmt)
