@@ -41,8 +41,9 @@ def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(tmp_pat
     columns = table["topic"]
     counts = {topic: dict(zip(columns, row)) for topic, row in table.items() if topic != "topic"}
     assert counts[topics.LASER_SAMPLE]["messages"] == "200" and counts[topics.LASER_SAMPLE]["invalid"] == "1"
-    assert counts[topics.LEAP_GESTURE]["messages"] == "20" and counts[topics.INVALID]["messages"] == "2"
-    assert counts["eventlog/mystery"]["invalid"] == "1" and counts["eventlog/mystery"]["messages"] == "0"
+    assert counts[topics.LEAP_GESTURE]["messages"] == "20" and counts[topics.INVALID]["messages"] == "1"
+    # a schema without a plugin here, with a valid header: kept as it came
+    assert counts["eventlog/mystery"]["invalid"] == "0" and counts["eventlog/mystery"]["messages"] == "1"
     with LogReader(output) as reader:
         assert reader.indexed and not reader.contents.cut
         assert reader.summary.statistics.message_count == 222
@@ -79,3 +80,22 @@ def test_record_refuses_an_existing_output_without_force(cli, tmp_path: Path) ->
     error = cli("record", "-o", existing, "--duration", "0.1").one_line_error()
     assert error == f"eventlog: {existing}: already exists (use --force to overwrite)"
     assert existing.read_bytes() == b"yesterday's session"
+
+
+def test_a_second_recorder_on_the_same_file_is_refused_and_the_first_keeps_it_whole(cli, tmp_path: Path) -> None:
+    """``--force`` replaces a finished file, not one another recorder is writing: that one would be emptied under
+    it and both would report success over a corrupt file."""
+    output = tmp_path / "same.mcap"
+    first, endpoint = start_recorder(output)
+    try:
+        error = cli("record", "-o", output, "--force", "--duration", "0.5").one_line_error()
+        assert error == f"eventlog: {output}: another writer has it open (a recorder writing it?)"
+        with publisher_to(endpoint) as (_, publisher):
+            for seq in range(20):
+                publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 1_000_000))
+            time.sleep(1.5)  # flushed within a second
+    finally:
+        code, _, err = stop_recorder(first)
+    assert code == 0, err
+    with LogReader(output) as reader:
+        assert [m.event.header.seq for m in reader.messages()] == list(range(20))

@@ -139,8 +139,9 @@ class MessageWriter:
             # recorded on a machine without the lab's package)
             header = decode_header(sample.schema, sample.payload, sample.encoding, seq) if registered else \
                 json_header(sample.payload)
-        except ValueError as e:  # msgspec.DecodeError is one
-            self._write_invalid(sample, stats, str(e))
+        except (ValueError, RecursionError) as e:  # msgspec.DecodeError is a ValueError; JSON nested too deeply
+            unknown = "" if registered else f" (schema {sample.schema!r} has no plugin here: its header is checked)"
+            self._write_invalid(sample, stats, f"{e}{unknown}")
             return
         if not (0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0):
             self._write_invalid(sample, stats, f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): "

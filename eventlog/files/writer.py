@@ -3,9 +3,11 @@ full indexes (``eventlog.files.mcap_writer``: mcap.Writer's bytes, batches, chun
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import json
 import os
+import stat
 import subprocess
 import threading
 from collections.abc import Callable, Mapping, Sequence
@@ -90,7 +92,7 @@ class LogWriter:
         if self._local and not overwrite and Path(output).is_file():  # type: ignore[arg-type]
             raise EventlogError(f"{output}: already exists (overwrite=True replaces it)")
         try:
-            self._file: IO[bytes] | None = (open_url(output, "wb") if is_url(output) else open(output, "wb")) \
+            self._file: IO[bytes] | None = (open_url(output, "wb") if is_url(output) else _open_alone(output)) \
                 if isinstance(output, (str, Path)) else None
         except IsADirectoryError:
             raise EventlogError(f"{output}: is a directory") from None
@@ -317,7 +319,7 @@ class LogWriter:
             self._file.close()
         except OSError:
             pass  # the buffered rest failed again; the cut below drops it
-        os.truncate(self._file.name, self._flushed_at)
+        os.truncate(self.name, self._flushed_at)  # a local file: name is its path
         return self._flushed_at
 
     def __enter__(self) -> LogWriter:
@@ -329,6 +331,23 @@ class LogWriter:
 
 def _schema_bytes(event_type: type[Event]) -> bytes:
     return json.dumps(json_schema(event_type), sort_keys=True, separators=(",", ":")).encode()
+
+
+def _open_alone(path: str | Path) -> IO[bytes]:
+    """``path`` opened to be written from its start once no other writer has it: a second recorder given the same
+    path (``--force``) would otherwise empty the file under the first and interleave their bytes. The lock is
+    advisory (flock), held until the file is closed."""
+    f = open(os.open(path, os.O_WRONLY | os.O_CREAT, 0o666), "wb")  # not emptied before it is ours
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        f.close()
+        raise EventlogError(f"{path}: another writer has it open (a recorder writing it?)") from None
+    except OSError:  # a file system without locks
+        pass
+    if stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+        f.truncate(0)
+    return f
 
 
 def schema_record(event_type: type[Event], message_encoding: str | None = None) -> tuple[str, bytes]:
