@@ -10,6 +10,7 @@ import zenoh
 from eventlog.bus.keys import topic_to_key
 from eventlog.bus.session import SCHEMA_ROOT, EventPublisher, open_peer_session
 from eventlog.errors import EventlogError
+from eventlog.files import protobuf
 from eventlog.files.writer import schema_record
 from schemas import MAX_STAMP_NS, Event, Header
 
@@ -79,6 +80,9 @@ class Publisher:
             if not (0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0):
                 raise ValueError(f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): seq must be "
                                  ">= 0 and stamp_ns in [0, 2^63)")
+            if self.schema.__schema__ in protobuf.SCHEMAS and header.seq > protobuf.MAX_SEQ:  # the attachment's
+                raise ValueError(f"seq {header.seq}: a protobuf event's seq travels in the sample's attachment, "
+                                 f"at most {protobuf.MAX_SEQ}")
             if not self._announced:
                 key, data, encoding = self._schema
                 self._session.put(key, data, attachment=encoding, congestion_control=zenoh.CongestionControl.BLOCK)

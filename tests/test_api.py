@@ -17,7 +17,7 @@ import eventlog
 from eventlog.bus.recorder import Recorder
 from eventlog.bus.session import open_session
 from eventlog.runtime.recording import wait_until_connected
-from schemas import LaserSample, topics
+from schemas import LaserSample, RawImage, topics
 from tests.log_support import START_NS, laser, stream, write_log
 
 REPO = Path(__file__).resolve().parents[1]
@@ -246,6 +246,10 @@ def test_a_publisher_refuses_what_the_recorder_would_and_closes_once(endpoint: s
     publisher.close()
     with pytest.raises(eventlog.EventlogError, match="the publisher is closed"):
         publisher.publish(_sample(1))
+    with eventlog.Publisher("eventlog/lab/depth", RawImage, connect=[endpoint]) as images:
+        with pytest.raises(eventlog.EventlogError, match="seq 4294967296: a protobuf event's seq travels in"):
+            images.publish(RawImage(header=eventlog.Header(2**32, START_NS), width=1, height=1, encoding="mono8",
+                                    step=1, data=b"\0"))
 
 
 def test_replay_refuses_settings_a_hash_cannot_tell_apart_and_special_files(tmp_path: Path) -> None:

@@ -99,3 +99,19 @@ def test_a_second_recorder_on_the_same_file_is_refused_and_the_first_keeps_it_wh
     assert code == 0, err
     with LogReader(output) as reader:
         assert [m.event.header.seq for m in reader.messages()] == list(range(20))
+
+
+def test_sighup_finishes_the_file_as_sigterm_does(tmp_path: Path) -> None:
+    """A closed terminal or SSH session sends SIGHUP: the file is finished whole, not cut short."""
+    output = tmp_path / "hup.mcap"
+    recorder, endpoint = start_recorder(output)
+    with publisher_to(endpoint) as (session, publisher):
+        flow = FlowControl(session, window=0)
+        for seq in range(50):
+            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 1_000_000))
+        flow.wait(50, timeout_s=STOP_TIMEOUT_S)
+        code, _, stderr = stop_recorder(recorder, signal.SIGHUP)
+        flow.close()
+    assert code == 0, stderr
+    with LogReader(output) as reader:
+        assert reader.indexed and not reader.contents.cut and reader.summary.statistics.message_count == 50

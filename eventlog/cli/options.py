@@ -108,9 +108,10 @@ def at_least(name: str, value: float, minimum: float) -> None:
 
 
 def stop_on_signals() -> threading.Event:
-    """An event set by Ctrl-C or SIGTERM, so long-running verbs finish their files cleanly."""
+    """An event set by Ctrl-C, SIGTERM or SIGHUP (the terminal or SSH session closed), so long-running verbs
+    finish their files cleanly."""
     stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())
     return stop
 
