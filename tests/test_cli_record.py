@@ -6,6 +6,8 @@ import signal
 import time
 from pathlib import Path
 
+import pytest
+
 from eventlog.files.codec import encode
 from eventlog.files.reader import LogReader
 from eventlog.runtime.recording import FlowControl
@@ -21,7 +23,8 @@ def _table(stdout: str) -> dict[str, list[str]]:
     return {row[0]: row[1:] for row in rows}
 
 
-def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP (terminal closed)"])
+def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(tmp_path: Path, sig: int) -> None:
     output = tmp_path / "session.mcap"
     recorder, endpoint = start_recorder(output)
     with publisher_to(endpoint) as (session, publisher):
@@ -33,7 +36,7 @@ def test_sigterm_leaves_a_whole_indexed_file_and_prints_per_topic_counts(tmp_pat
         publisher.publish_bytes("eventlog/mystery", b'{"header":{"seq":0,"stamp_ns":1}}', "eventlog.Mystery")
         publisher.publish_bytes(topics.LASER_SAMPLE, b'{"header":{"seq":200}}', LaserSample.__schema__)
         flow.wait(222, timeout_s=STOP_TIMEOUT_S)
-        code, stdout, stderr = stop_recorder(recorder, signal.SIGTERM)
+        code, stdout, stderr = stop_recorder(recorder, sig)
         flow.close()
     assert code == 0, stderr
     assert "Traceback" not in stdout + stderr
@@ -100,18 +103,3 @@ def test_a_second_recorder_on_the_same_file_is_refused_and_the_first_keeps_it_wh
     with LogReader(output) as reader:
         assert [m.event.header.seq for m in reader.messages()] == list(range(20))
 
-
-def test_sighup_finishes_the_file_as_sigterm_does(tmp_path: Path) -> None:
-    """A closed terminal or SSH session sends SIGHUP: the file is finished whole, not cut short."""
-    output = tmp_path / "hup.mcap"
-    recorder, endpoint = start_recorder(output)
-    with publisher_to(endpoint) as (session, publisher):
-        flow = FlowControl(session, window=0)
-        for seq in range(50):
-            publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 1_000_000))
-        flow.wait(50, timeout_s=STOP_TIMEOUT_S)
-        code, _, stderr = stop_recorder(recorder, signal.SIGHUP)
-        flow.close()
-    assert code == 0, stderr
-    with LogReader(output) as reader:
-        assert reader.indexed and not reader.contents.cut and reader.summary.statistics.message_count == 50
