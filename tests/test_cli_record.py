@@ -73,6 +73,8 @@ def test_sigkill_leaves_a_file_that_recovers_all_but_at_most_the_last_second(cli
     must_keep = sum(t < killed_at - 1.0 for t in published)
     assert kept == list(range(len(kept))) and must_keep <= len(kept) <= 250
     assert must_keep >= 140
+    # the recorder died before its accounting: the recovered file says its losses are not known, not none
+    assert "tail unknown" in cli("info", tmp_path / "recovered.mcap").ok().flat
     with LogReader(tmp_path / "recovered.mcap") as reader:
         assert reader.indexed and "session" in {m.name for m in reader.contents.metadata}
 

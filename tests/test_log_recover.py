@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -40,8 +41,10 @@ def test_recover_keeps_every_message_before_the_cut_with_metadata_and_attachment
     with LogReader(tmp_path / "recovered.mcap") as reader:
         assert reader.indexed and not reader.contents.cut
         recovered = [(m.topic, m.event) for m in reader.messages()]
+        unknown = json.dumps({"tail_known": False})  # cut before any accounting: its losses are not known
         assert [(m.name, dict(m.metadata)) for m in reader.contents.metadata] == [
-            ("session", {"scenario": "test", "seed": "1"})]
+            ("session", {"scenario": "test", "seed": "1"}),
+            ("recording", {topics.LASER_SAMPLE: unknown, topics.LEAP_GESTURE: unknown})]
         [attachment] = reader.contents.attachments
         assert (attachment.name, attachment.data, attachment.media_type, attachment.log_time,
                 attachment.create_time) == ("calibration.yaml", b"fx: 589", "application/yaml", 3, 2)

@@ -7,6 +7,7 @@ chunk or stretch and resumes at the next chunk that passes its checks. What was 
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ from mcap.records import Channel, Schema
 from eventlog.files.chunks import chunk_limit_mb
 from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogReader
-from eventlog.files.writer import LogWriter
+from eventlog.files.writer import RECORDING_METADATA, LogWriter
 
 _Row = tuple[Schema | None, Channel, int, int, int, bytes]
 """(schema, channel, log_time, sequence, publish_time, data)."""
@@ -73,6 +74,9 @@ def _copy(reader: LogReader, rows: Iterator[_Row], path: Path) -> tuple[int, set
             count += 1
         for record in reader.contents.metadata:
             writer.metadata(record.name, record.metadata)
+        if reader.contents.cut and all(m.name != RECORDING_METADATA for m in reader.contents.metadata):
+            # a recorder killed before it wrote its accounting: what it lost past the cut is not known
+            writer.metadata(RECORDING_METADATA, {t: json.dumps({"tail_known": False}) for t in sorted(topics)})
         for a in reader.contents.attachments:
             writer.attachment(a.name, a.data, a.media_type, a.log_time, a.create_time)
     return count, topics
