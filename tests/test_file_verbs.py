@@ -117,3 +117,15 @@ def test_info_of_a_merged_file_sums_every_input_s_losses(cli, tmp_path: Path) ->
     cli("merge", a, b, "-o", tmp_path / "ab.mcap").ok()
     (topic,) = describe(tmp_path / "ab.mcap")["topics"]
     assert topic["losses"] == {"gaps": 5, "dropped": 2} and topic["tail_known"] is True
+
+
+def test_filter_by_topic_keeps_the_accounts_of_the_topics_it_keeps(cli, tmp_path: Path) -> None:
+    """A topic filtered out takes its loss account with it: ``info`` of the output lists no topic it lacks."""
+    with LogWriter(tmp_path / "in.mcap") as writer:
+        writer.metadata(RECORDING_METADATA, {topics.LASER_SAMPLE: json.dumps({"gaps": 3}),
+                                             topics.LEAP_GESTURE: json.dumps({"gaps": 7})})
+        for topic, event in EVENTS:
+            writer.write(topic, event)
+    cli("filter", tmp_path / "in.mcap", "-o", tmp_path / "out.mcap", "--topics", topics.LASER_SAMPLE).ok()
+    assert {t["topic"]: t["losses"] for t in describe(tmp_path / "out.mcap")["topics"]} == {
+        topics.LASER_SAMPLE: {"gaps": 3}}

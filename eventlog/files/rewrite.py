@@ -13,7 +13,7 @@ from mcap.records import Channel
 from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output
 from eventlog.files.reader import LogMessage, LogReader
-from eventlog.files.writer import CHUNK_BYTES, LogWriter
+from eventlog.files.writer import CHUNK_BYTES, RECORDING_METADATA, LogWriter
 
 
 @dataclass
@@ -67,7 +67,10 @@ def rewrite(inputs: Sequence[Path], output: Path, *, topics: Iterable[str] | Non
                     _copy(writer, reader, channels[message.topic], message, result)
                 for reader in readers:
                     for m in reader.contents.metadata:
-                        writer.metadata(m.name, m.metadata)
+                        values = m.metadata
+                        if m.name == RECORDING_METADATA and wanted is not None:  # the kept topics' accounts only
+                            values = {t: v for t, v in values.items() if t in wanted}
+                        writer.metadata(m.name, values)
                         result.metadata += 1
                     for a in reader.contents.attachments:
                         writer.attachment(a.name, a.data, a.media_type, a.log_time, a.create_time)
