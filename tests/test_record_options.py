@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import signal
 import time
@@ -13,8 +14,9 @@ import zenoh
 from eventlog.bus.record_files import FilePlan
 from eventlog.bus.recorder import Recorder
 from eventlog.bus.session import EventPublisher
+from eventlog.errors import EventlogError
 from eventlog.files.reader import LogReader
-from eventlog.files.writer import RECORDING_METADATA
+from eventlog.files.writer import RECORDER_METADATA, RECORDING_METADATA, LogWriter
 from eventlog.runtime.recording import wait_until_connected
 from schemas import topics
 from tests.faults_support import publisher_to, start_recorder, stop_recorder
@@ -196,3 +198,32 @@ def test_ctrl_backslash_writes_a_snapshot_and_sigterm_ends_cleanly(tmp_path: Pat
     assert code == 0 and not output.exists(), err
     assert sequences(tmp_path / "q_0.mcap")[topics.LASER_SAMPLE] == list(range(50))
     assert f"files: {tmp_path / 'q_0.mcap'}" in " ".join(out.split())
+
+
+def test_a_split_file_that_cannot_be_finished_stops_the_recording_there(bus, tmp_path: Path,
+                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A full disk when a split file is being finished (injected: its closing metadata fails with ENOSPC): that
+    file is cut back to its last flush and the recording stops, as a single file's does; it went on into files the
+    disk could not hold either, and named only the last."""
+    real = LogWriter.metadata
+
+    def full_disk(self: LogWriter, name: str, values: dict[str, str]) -> None:
+        if name == RECORDER_METADATA:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(self, name, values)
+
+    monkeypatch.setattr(LogWriter, "metadata", full_disk)
+    recorder = Recorder(bus[0], tmp_path / "s.mcap", plan=FilePlan(chunk_bytes=1024, max_bytes=6000))
+    publisher = EventPublisher(bus[1])
+    wait_until_connected(bus[1])
+    for seq in range(400):
+        publisher.publish(topics.LASER_SAMPLE, laser(seq, START_NS + seq * 1_000_000))
+    publisher.close()
+    time.sleep(1.0)
+    with pytest.raises(EventlogError, match=r"cannot finish .*s_0\.mcap: No space left on device; the file ends at "
+                                            r"its last complete chunk"):
+        recorder.stop()
+    assert recorder.files == [tmp_path / "s_0.mcap"] and not (tmp_path / "s_1.mcap").exists()
+    laser_totals = recorder.totals()[topics.LASER_SAMPLE]
+    assert laser_totals.messages == len(sequences(tmp_path / "s_0.mcap", partial=True)[topics.LASER_SAMPLE])
+    assert laser_totals.messages + laser_totals.dropped <= 400 and laser_totals.dropped > 0

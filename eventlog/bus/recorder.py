@@ -67,6 +67,10 @@ MAX_SCHEMAS = 1024
 """Foreign schema names a recording may create; samples with more are refused and counted."""
 
 
+class _NotFinished(Exception):
+    """A split recording's file could not be finished: the recording stops there."""
+
+
 class Recorder:
     """Records every key under ``keyexprs`` from a zenoh session into an MCAP file (or numbered files, see
     ``FilePlan``)."""
@@ -184,8 +188,11 @@ class Recorder:
         self._file_started_ns = 0
 
     def _next_file(self) -> None:
-        """Finish the current file whole (its own figures in its ``recording`` metadata) and start the next."""
+        """Finish the current file whole (its own figures in its ``recording`` metadata) and start the next; when it
+        cannot be finished (a full disk), the recording stops there, as a single file's does."""
         self._close_file()
+        if self._finished:
+            raise _NotFinished
         self._open_file()
 
     def _close_file(self) -> None:
@@ -430,6 +437,10 @@ class Recorder:
                 self._flush_if_due()
                 if done:
                     return
+        except _NotFinished:  # its file is cut back and the error says so: take nothing more
+            self._stop_taking(batch[at:])
+            if self._on_stop is not None:
+                self._on_stop()
         except OSError as e:
             where = self.files[-1] if self.files else self.output
             self._give_up(batch[at:], f"cannot write {where}: {e.strerror or e}", write_failed=True)
@@ -439,13 +450,7 @@ class Recorder:
 
     def _give_up(self, unwritten: list[Queued], reason: str, *, write_failed: bool = False) -> None:
         """Stop taking samples (counting those not written as dropped) and end the file now."""
-        with self._lock:
-            self._stopping = True
-            for sample in [*unwritten, *self._queue]:
-                stats = self._stats(sample.key) if sample.is_message else None
-                if stats is not None:
-                    stats.dropped += 1
-            self._queue.clear()
+        self._stop_taking(unwritten)
         self.error = reason
         if write_failed:
             self._abandon()
@@ -453,6 +458,16 @@ class Recorder:
             self._finish()
         if self._on_stop is not None:
             self._on_stop()
+
+    def _stop_taking(self, unwritten: list[Queued]) -> None:
+        """Take no more samples: those not written and those queued count as dropped."""
+        with self._lock:
+            self._stopping = True
+            for sample in [*unwritten, *self._queue]:
+                stats = self._stats(sample.key) if sample.is_message else None
+                if stats is not None:
+                    stats.dropped += 1
+            self._queue.clear()
 
     def _flush_if_due(self) -> None:
         """Close the chunk every FLUSH_SECONDS - WAKE_SECONDS: with the idle wake-up, no written sample waits longer
