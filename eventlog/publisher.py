@@ -7,8 +7,7 @@ from collections.abc import Sequence
 
 import zenoh
 
-from eventlog.bus.keys import topic_to_key
-from eventlog.bus.session import SCHEMA_ROOT, EventPublisher, open_peer_session
+from eventlog.bus.session import EventPublisher, announce_schema, open_peer_session, schema_key
 from eventlog.errors import EventlogError
 from eventlog.files import protobuf
 from eventlog.files.writer import schema_record
@@ -39,9 +38,8 @@ class Publisher:
         self._publisher = EventPublisher(self._session)
         # its schema, for a recorder without the plugin that defines it: announced before the first event (as a
         # player does) and served to a recorder that asks later
-        encoding, data = schema_record(schema)
-        self._schema = (f"{SCHEMA_ROOT}/{topic_to_key(schema.__schema__)}", data, encoding.encode())
-        self._schema_server = self._session.declare_queryable(self._schema[0], self._serve_schema)
+        self._schema_record = schema_record(schema)
+        self._schema_server = self._session.declare_queryable(schema_key(schema.__schema__), self._serve_schema)
         self._announced = False
         self._seq = 0
         self._closed = False
@@ -84,8 +82,7 @@ class Publisher:
                 raise ValueError(f"seq {header.seq}: a protobuf event's seq travels in the sample's attachment, "
                                  f"at most {protobuf.MAX_SEQ}")
             if not self._announced:
-                key, data, encoding = self._schema
-                self._session.put(key, data, attachment=encoding, congestion_control=zenoh.CongestionControl.BLOCK)
+                announce_schema(self._session, self.schema.__schema__, *self._schema_record)
                 self._announced = True
             return self._publisher.publish(self.topic, event)
         except ValueError as e:
@@ -94,8 +91,8 @@ class Publisher:
             raise EventlogError(f"{self.topic}: {e}") from None
 
     def _serve_schema(self, query: zenoh.Query) -> None:
-        key, data, encoding = self._schema
-        query.reply(key, data, attachment=encoding)
+        encoding, data = self._schema_record
+        query.reply(schema_key(self.schema.__schema__), data, attachment=encoding.encode())
 
     def _check_open(self) -> None:
         if self._closed:

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import zenoh
 
-from eventlog.bus.keys import CONTROL_ROOT, topic_to_key
-from eventlog.bus.session import SCHEMA_ROOT, EventPublisher
+from eventlog.bus.keys import CONTROL_ROOT
+from eventlog.bus.session import SCHEMA_ROOT, EventPublisher, announce_schema, schema_key
 from eventlog.errors import EventlogError
 from eventlog.files.reader import LogMessage, LogReader
 
@@ -170,7 +170,7 @@ class Player:
 
     def _serve_schema(self, query: zenoh.Query) -> None:
         for name, schema in self._schemas.items():
-            key = f"{SCHEMA_ROOT}/{topic_to_key(name)}"
+            key = schema_key(name)
             if zenoh.KeyExpr(key).intersects(query.key_expr):
                 query.reply(key, schema.data, attachment=schema.encoding.encode())
 
@@ -254,8 +254,7 @@ class Player:
         schema = self._schemas.get(m.schema)
         if schema is not None and m.schema not in self._announced:  # before the first message that needs it
             self._announced.add(m.schema)
-            self._session.put(f"{SCHEMA_ROOT}/{topic_to_key(m.schema)}", schema.data,
-                              attachment=schema.encoding.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
+            announce_schema(self._session, m.schema, schema.encoding, schema.data)
         self._publisher.publish_bytes(topic, m.data, m.schema, m.encoding, seq=m.sequence)
         with self._changed:
             self.sent += 1

@@ -15,10 +15,9 @@ from collections.abc import Callable
 
 import zenoh
 
-from eventlog.bus.keys import topic_to_key
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.bus.record_runs import count_run, count_seqs, count_written, run_end, run_headers
-from eventlog.bus.session import SCHEMA_ROOT
+from eventlog.bus.session import schema_key
 from eventlog.files.codec import JSON, PROTOBUF, decodable, decode_header, encode, event_type, json_header
 from eventlog.files.protobuf import seq_of
 from eventlog.files.writer import LogWriter
@@ -201,7 +200,7 @@ class MessageWriter:
             return None
         known = ("", b"")
         if name:
-            for reply in self._session.get(f"{SCHEMA_ROOT}/{topic_to_key(name)}", timeout=SCHEMA_QUERY_S):
+            for reply in self._session.get(schema_key(name), timeout=SCHEMA_QUERY_S):
                 if reply.ok is not None and reply.ok.attachment is not None:
                     known = (reply.ok.attachment.to_bytes().decode(errors="replace"), reply.ok.payload.to_bytes())
                     break

@@ -32,9 +32,20 @@ LAST_SEQ_ROOT = f"{CONTROL_ROOT}/last_seq"
 """``_eventlog/last_seq/<key>``: the last seq an eventlog publisher sent on ``<key>`` (every second and at close),
 so a recorder counts the losses at a topic's tail."""
 SCHEMA_ROOT = f"{CONTROL_ROOT}/schema"
-"""``_eventlog/schema/<name as a key>``: a player's queryable serving the foreign schemas it publishes
-(payload: the schema data; attachment: its MCAP schema encoding)."""
+"""``_eventlog/schema/<name as a key>``: where a player or an ``eventlog.Publisher`` announces, and serves, the
+schemas it publishes that a recorder may not know (payload: the schema data; attachment: its MCAP schema
+encoding)."""
 LAST_SEQ_PERIOD_S = 1.0
+
+
+def schema_key(name: str) -> str:
+    """The key under ``SCHEMA_ROOT`` a schema named ``name`` is announced and served on."""
+    return f"{SCHEMA_ROOT}/{topic_to_key(name)}"
+
+
+def announce_schema(session: zenoh.Session, name: str, encoding: str, data: bytes) -> None:
+    """Put a schema on its key before the first message that uses it (a recorder queues it in order with them)."""
+    session.put(schema_key(name), data, attachment=encoding.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
 
 
 def free_endpoint(host: str = "127.0.0.1") -> str:
