@@ -10,8 +10,9 @@ import zenoh
 from eventlog.bus.session import EventPublisher, announce_schema, open_peer_session, schema_key
 from eventlog.errors import EventlogError
 from eventlog.files import protobuf
+from eventlog.files.codec import header_problem
 from eventlog.files.writer import schema_record
-from schemas import MAX_STAMP_NS, Event, Header
+from schemas import Event, Header
 
 MAX_WAIT_S = 86_400.0
 """The longest ``wait_for_subscriber`` takes: a day."""
@@ -75,9 +76,9 @@ class Publisher:
         self._check_open()
         header = event.header
         try:
-            if not (0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0):
-                raise ValueError(f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): seq must be "
-                                 ">= 0 and stamp_ns in [0, 2^63)")
+            problem = header_problem(header)
+            if problem:
+                raise ValueError(problem)
             if self.schema.__schema__ in protobuf.SCHEMAS and header.seq > protobuf.MAX_SEQ:  # the attachment's
                 raise ValueError(f"seq {header.seq}: a protobuf event's seq travels in the sample's attachment, "
                                  f"at most {protobuf.MAX_SEQ}")

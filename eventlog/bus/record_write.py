@@ -18,7 +18,16 @@ import zenoh
 from eventlog.bus.record_queue import Queued, TopicStats
 from eventlog.bus.record_runs import count_run, count_seqs, count_written, run_end, run_headers
 from eventlog.bus.session import schema_key
-from eventlog.files.codec import JSON, PROTOBUF, decodable, decode_header, encode, event_type, json_header
+from eventlog.files.codec import (
+    JSON,
+    PROTOBUF,
+    decodable,
+    decode_header,
+    encode,
+    event_type,
+    header_problem,
+    json_header,
+)
 from eventlog.files.protobuf import seq_of
 from eventlog.files.writer import LogWriter
 from schemas import MAX_STAMP_NS, Header, InvalidMessage, topics
@@ -142,9 +151,9 @@ class MessageWriter:
             unknown = "" if registered else f" (schema {sample.schema!r} has no plugin here: its header is checked)"
             self._write_invalid(sample, stats, f"{e}{unknown}")
             return
-        if not (0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0):
-            self._write_invalid(sample, stats, f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): "
-                                "seq must be >= 0 and stamp_ns in [0, 2^63)", header.seq)
+        problem = header_problem(header)
+        if problem:
+            self._write_invalid(sample, stats, problem, header.seq)
             return
         if stats.schema and stats.schema != sample.schema:
             self._write_invalid(sample, stats, f"schema {sample.schema} on a topic recorded as {stats.schema}",

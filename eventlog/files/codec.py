@@ -13,7 +13,7 @@ import msgspec
 
 from eventlog import plugins
 from eventlog.files import protobuf
-from schemas import Event, Header, lookup
+from schemas import MAX_STAMP_NS, Event, Header, lookup
 
 JSON = "json"
 PROTOBUF = protobuf.ENCODING
@@ -107,6 +107,14 @@ def json_header(data: bytes) -> Header:
     """The header of a JSON event of any schema, registered or not (the rest of it checked as JSON only);
     ``ValueError`` when it is not JSON or has no valid header."""
     return _stamped.decode(data).header
+
+
+def header_problem(header: Header) -> str:
+    """Why a recording refuses a header ("" when it takes it): a seq below 0, a stamp outside [0, 2^63)."""
+    if 0 <= header.stamp_ns <= MAX_STAMP_NS and header.seq >= 0:
+        return ""
+    return (f"header out of range (seq {header.seq}, stamp_ns {header.stamp_ns}): seq must be >= 0 and stamp_ns in "
+            "[0, 2^63)")
 
 
 def decode_header(schema: str, data: bytes, encoding: str = JSON, seq: int = 0) -> Header:
