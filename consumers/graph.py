@@ -56,9 +56,11 @@ class ConsumerGraph:
         self.output_schemas = {t: s for c in self.consumers for t, s in c.outputs.items()}
         self._writers = {t: c.name for t, c in writers.items()}
 
-    def writer_of(self, topic: str) -> str | None:
-        """The name of the consumer that writes ``topic`` (None: no consumer here does)."""
-        return self._writers.get(topic)
+    def output_failed(self, topic: str, why: str) -> ConsumerFailed | None:
+        """The failure of the consumer whose event on ``topic`` could not go on (``why``: "cannot be written: ...");
+        None when no consumer here writes that topic."""
+        name = self._writers.get(topic)
+        return None if name is None else ConsumerFailed(f"consumer {name} wrote an event that {why}", name)
 
     @property
     def inputs(self) -> set[str]:

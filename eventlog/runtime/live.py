@@ -94,8 +94,7 @@ def _put(publisher: EventPublisher, topic: str, event: Event, published: frozens
         return 0
     try:
         publisher.publish(topic, event)
-    except ValueError as e:  # a NaN or a numpy value in a field: the consumer's fault, not the bus's
-        consumer = graph.writer_of(topic) or ""
-        raise EventlogError(f"consumer {consumer or '(none)'} wrote an event that cannot be published: {topic}: {e}"
-                            f"{plugins.origin_note(consumer)}") from None
+    except ValueError as e:  # a NaN or a numpy value in a field: the consumer's fault, not the bus's (named by serve)
+        raise graph.output_failed(topic, f"cannot be published: {topic}: {e}") or EventlogError(f"{topic}: {e}") \
+            from None
     return 1

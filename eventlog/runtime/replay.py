@@ -14,7 +14,7 @@ from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
-from consumers import ConsumerFailed, ConsumerGraph
+from consumers import ConsumerGraph
 from eventlog import __version__
 from eventlog.errors import EventlogError
 from eventlog.files.output import atomic_output
@@ -145,10 +145,10 @@ def _write(writer: LogWriter, topic: str, event: Event, graph: ConsumerGraph) ->
     try:
         writer.write(topic, event)
     except EventlogError as e:
-        consumer = graph.writer_of(topic)
-        if consumer is None:  # a simulated robot's report
+        failed = graph.output_failed(topic, f"cannot be written: {e}")
+        if failed is None:  # a simulated robot's report
             raise
-        raise ConsumerFailed(f"consumer {consumer} wrote an event that cannot be written: {e}", consumer) from None
+        raise failed from None
 
 
 def output_paths(inputs: Sequence[str | Path], output: str | Path) -> list[str | Path]:
