@@ -15,6 +15,7 @@ from typing import ClassVar
 import msgspec
 
 from schemas import Event, Header
+from schemas._base import same_definition
 from schemas.conventions.clock import Stamper
 
 Output = tuple[str, Event]
@@ -45,7 +46,7 @@ class Consumer(ABC):
         super().__init_subclass__(**kwargs)
         if "name" in cls.__dict__:
             known = CONSUMERS.get(cls.name)
-            if known is not None and (known.__module__, known.__qualname__) != (cls.__module__, cls.__qualname__):
+            if known is not None and not same_definition(known, cls):
                 raise TypeError(f"consumer {cls.name} is defined twice")  # not just this one run again
             CONSUMERS[cls.name] = cls
 

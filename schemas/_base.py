@@ -36,15 +36,15 @@ class Event(msgspec.Struct, kw_only=True, omit_defaults=True):
             return
         name = cls.__dict__.get("__schema__") or f"eventlog.{cls.__name__}"
         known = SCHEMAS.get(name)
-        if known is not None and known is not cls and not _same_definition(known, cls):
+        if known is not None and known is not cls and not same_definition(known, cls):
             raise TypeError(f"schema name {name} is registered twice")
         cls.__schema__ = name
         SCHEMAS[name] = cls
 
 
-def _same_definition(old: type, new: type) -> bool:
+def same_definition(old: type, new: type) -> bool:
     """Whether ``new`` is ``old`` defined again where it was (a notebook cell or a script run again): it replaces
-    it, as a redefined function does."""
+    it, as a redefined function does (event and consumer registries both ask)."""
     return (old.__module__, old.__qualname__) == (new.__module__, new.__qualname__)
 
 
